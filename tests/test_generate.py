@@ -29,14 +29,15 @@ def test_missing_folder(tmp_path):
 def test_cli_bad_input_exit_2(tmp_path, capsys):
     out = tmp_path / "net.nc"
     assert main(["generate", "--seed", "1", "--n-fibres", "5", "--box", "0.5",
-                 "--n-tangent", "5", "--out", str(out), "--unvalidated-brownian"]) == 2
+                 "--n-tangent", "5", "--out", str(out)]) == 2
     assert "box" in capsys.readouterr().err
     assert not out.exists()
 
 
 def test_cli_refuses_unvalidated_brownian_scheme(tmp_path, capsys):
     out = tmp_path / "net.nc"
-    assert main(["generate", "--seed", "1", "--out", str(out)]) == 2
+    assert main(["generate", "--seed", "1", "--brownian-mobility", "slender_body",
+                 "--out", str(out)]) == 2
     assert "not validated" in capsys.readouterr().err
     assert not out.exists()
 

@@ -7,47 +7,54 @@ Overdamped Langevin dynamics on the constraint manifold (unit tangents
 worm-like chain ``p ∝ exp(-E_bend / kT)`` with respect to the *uniform*
 measure on the tangents (and Lebesgue measure for the midpoint), the
 discrete analogue of ``<tau(s).tau(s')> = exp(-|s - s'| / l_p)``.
+:func:`discrete_wlc_reference` samples that target exactly (Metropolis),
+independently of any mobility or time step.
 
 Notation (per fibre)
 --------------------
-``x = (tau_1..tau_N, X_mp)`` the state in R^{3(N+1)}, ``X = chi x`` the
-nodes, ``N_n = W^-1 G W^-1`` the nodal mobility (``G = L L^T``, Galerkin),
-``K = chi K_x`` the kinematic matrix (``K_x`` has orthonormal columns: two
-unit normals per tangent, the three axes for the midpoint),
-``N_alpha = (K^T N_n^-1 K)^-1`` the constrained mobility in ``alpha``.  A nodal
-force F acts on x as the generalised force ``chi^T F``.
+``x = (tau_1..tau_N, X_mp)``, ``X = chi x`` the nodes, ``alpha`` the
+components of ``dx/dt`` in the frame ``v_c`` (two unit normals per tangent,
+then the three axes), ``E_bend = (EI/2) tau^T B tau``.
 
-Scheme (Euler-Maruyama on the manifold with a random-finite-difference drift)
------------------------------------------------------------------------------
-Per step, all fibres at once:
+Time step: modified backward Euler (default)
+--------------------------------------------
+Bending implicit (backward Euler, L-stable) plus an O(1) extra noise term
+of covariance ``kT EI B_v`` (Maxian's "modified backward Euler"): for every
+linear bending mode, rate lambda, the stationary variance is then exactly
+``kT / k`` at any dt (plain BE gives ``kT / k / (1 + lambda dt / 2)``; the
+trapezoidal rule is exact for linear modes but only marginally stable and
+was measured to heat the chain to E_bend ~ 850 kT instead of ~ 11 kT at
+N = 12, l_p = 4, dt = 1e-4).
 
-1. Assemble at X^n (mobility, K, bending implicit with weight
-   ``theta``: 1/2 trapezoidal by default, 1 backward Euler).
-2. Brownian force ``F_B = sqrt(2 kT / dt) W L^-T xi`` (covariance
-   ``(2 kT/dt) N_n^-1``), ``xi ~ N(0, I)``; its generalised force is added
-   to the right-hand side (``K^T F_B``, so ``alpha`` gets covariance
-   ``(2 kT/dt) N_alpha`` before the bending correction).
-3. Ito drift ``kT div_M M_c`` (``M_c = K_x N_alpha K_x^T``, divergence on
-   the product of spheres) by a random finite difference: ``w ~ N(0, I)``
-   in alpha space, ``x± = exp(± delta/2 K_x w)``,
-   ``drift = kT [M_c(x+) - M_c(x-)] K_x w / delta`` (two more assemblies),
-   added as the generalised force ``(K^T N^-1 K) alpha_drift``.
-4. Solve, rotate each tangent by ``Omega_k dt`` (Rodrigues: geodesic),
-   move the midpoint.
-
-STATUS (measured, see the report): the one-step covariance is exact and
-kT = 0 reproduces the deterministic step to round-off, and the linear regime
-(l_p/l = 100) matches the WLC, but at l_p/l = 4 and 1 with N = 9..12 the
-fibres come out far too floppy at dt = 1e-3..1e-5 (per-step tangent
-rotations of 7-30 degrees: the linearised implicit bending step is not
-accurate for the large, fast tangent fluctuations of the Chebyshev chain).
-The WLC acceptance test is marked xfail.  :func:`discrete_wlc_reference`
-(Metropolis on the discrete chain) gives the exact target of any correct
-scheme.
+Mobility models
+---------------
+``tangent_local`` (default, used by ``fibrenet generate``)
+    A configuration-independent resistance per tangent, ``zeta_t w_k``
+    isotropic in the tangent's normal plane, and an isotropic midpoint
+    resistance (:func:`tangent_local_resistance`: a straight rod's rigid
+    rotation and mean translation match local slender-body theory).  Its
+    Ito drift ``kT div M`` is exactly zero on the product of spheres, the
+    noise is diagonal, and each tangent's update is a geodesic (Rodrigues)
+    step, so the scheme converges to the exact discrete equilibrium
+    (measured: ``tests/test_brownian.py``, BENCHMARKS.md).  It is not the
+    hydrodynamics of the shear runs: dynamics during construction are
+    approximate (bending relaxation rates differ from SBT by O(1) factors),
+    equilibrium structure is exact.
+``slender_body``
+    The core's Galerkin SBT mobility with the Ito drift by a random finite
+    difference on the manifold (one-step covariance exact, RFD matches the
+    exact divergence).  MEASURED BIASED: at N = 6, l_p = 1 it gives
+    ``<tau_1.tau_N>`` = 0.59 (dt = 1e-4) and 0.56 (1e-5) against the exact
+    0.40; without the drift 0.09.  Free fibres without bending converge
+    only slowly with dt (<tau_3.tau_4> = -0.44, -0.31, -0.06 at dt = 1e-3,
+    1e-4, 1e-5 against 0): the end-localised Chebyshev modes have a mobility
+    ~1e5 times the rigid-body one, so the Euler-Maruyama weak error of the
+    configuration-dependent drift is huge.  Kept for study only; a midpoint
+    scheme (Maxian et al.) is the known remedy, not yet built.
 
 Reproducibility: one ``numpy.random.Generator`` draws the whole noise array
-per step in C order (fibre, node, component); every kernel is per fibre
-with a fixed operation order, so results do not depend on the thread count.
+per step in C order (fibre, component); every kernel is per fibre with a
+fixed operation order, so results do not depend on the thread count.
 """
 
 from __future__ import annotations
@@ -58,13 +65,46 @@ import numpy as np
 from numba import njit, prange
 
 from .core._jit import FASTMATH
-from .core.dense import backward_vec
-from .core.timestep import (STATUS_OK, assemble_fibres, positions_from_state,
+from .core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
+from .core.mobility import straight_rod_mobility
+from .core.timestep import (STATUS_OK, _normal_basis, assemble_fibres, positions_from_state,
                             rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
+#: mobility of the Brownian step (see the module docstring)
+MOBILITY_MODELS = ("tangent_local", "slender_body")
+
+#: Brownian schemes -> implicitness of the bending force
+SCHEMES = {"modified_backward_euler": 1.0, "backward_euler": 1.0, "trapezoidal": 0.5}
+
 __all__ = ["BrownianFibres", "wlc_tangent_correlation", "wlc_mean_square_end_to_end",
            "discrete_wlc_reference", "equilibrium_fibres"]
+
+
+# ------------------------------------------------------------- tangent-local mobility
+def tangent_local_resistance(disc, radius: float, length: float = 1.0,
+                             viscosity: float = 1.0) -> tuple[np.ndarray, float]:
+    """Resistances of the tangent-local Brownian mobility.
+
+    Tangent k: ``zeta_t w_k`` (w_k the quadrature weight of the tangent node,
+    ``zeta_t = zeta_perp l^2 / 12``), so that a rigid rotation of a straight
+    rod has the local-SBT resistance ``zeta_perp l^3 / 12``; midpoint: the
+    isotropic resistance whose mobility is the orientation average
+    ``(1/(zeta_par l) + 2/(zeta_perp l)) / 3``.  ``zeta`` from Keller-Rubinow
+    local drag with ``c = ln(1/eps^2)``.
+
+    Returns
+    -------
+    (ndarray (N,), float)
+    """
+    c = math.log((length / radius) ** 2)
+    par, perp = straight_rod_mobility(c, viscosity)   # velocity per force density
+    zeta_perp = 1.0 / perp
+    n = disc.n_tangent
+    w = disc.chi[-1, :n] - disc.chi[0, :n]            # int of the Lagrange basis
+    res_tan = np.ascontiguousarray(zeta_perp * length ** 2 / 12.0 * w)
+    mob_mp = (par + 2.0 * perp) / (3.0 * length)
+    return res_tan, 1.0 / mob_mp
 
 
 # --------------------------------------------------------------------- exact WLC
@@ -165,6 +205,88 @@ def _rotate(tau_base, xmp_base, tau_frame, alpha, V, h, status, tau_out, xmp_out
             xmp_out[f, a] = xmp_base[f, a] + h * alpha[f, 2 * n_tan + a]
 
 
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
+def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_tan, res_mp,
+                        kT, dt, modified, status, tau_out, xmp_out):
+    """One (modified) backward-Euler Brownian step with the tangent-local mobility.
+
+    Per fibre, in the frame ``v_c`` (two unit normals per tangent, then the
+    axes), solve ``(R + dt EI B_v) alpha = g`` with ``R = diag(res)`` and
+
+    ``g = K^T F_ext - EI B_v tau^n + sqrt(2 kT R / dt) xi
+    [+ sqrt(kT EI) (B^1/2 xi_bend) . v]``,
+
+    then rotate each tangent by ``alpha dt`` (Rodrigues) and move the
+    midpoint.  ``R`` does not depend on the configuration and is isotropic in
+    each tangent's normal plane, so the Ito drift ``kT div M`` is exactly
+    zero and the step needs no random finite difference.
+    """
+    nf, n = tau.shape[0], tau.shape[1]
+    na = 2 * n + 3
+    n_pos = n + 1
+    for f in prange(nf):
+        V = np.zeros((na, 3))
+        n1 = np.empty(3)
+        n2 = np.empty(3)
+        for k in range(n):
+            _normal_basis(tau[f, k], n1, n2)
+            for a in range(3):
+                V[2 * k, a] = n1[a]
+                V[2 * k + 1, a] = n2[a]
+        for b in range(3):
+            V[2 * n + b, b] = 1.0
+        # generalised tangent forces y_k (3-vectors) and the midpoint force
+        y = np.zeros((n_pos, 3))
+        for k in range(n_pos):
+            for a in range(3):
+                acc = 0.0
+                for j in range(n_pos):
+                    acc += chi[j, k] * f_ext[f, j, a]
+                y[k, a] = acc
+        amp_bend = math.sqrt(kT * ei[f]) if modified else 0.0
+        for k in range(n):
+            for a in range(3):
+                acc = 0.0
+                nz = 0.0
+                for m in range(n):
+                    acc += B[k, m] * tau[f, m, a]
+                    nz += B_sqrt[k, m] * xi_bend[f, m, a]
+                y[k, a] += -ei[f] * acc + amp_bend * nz
+        A = np.zeros((na, na))
+        rhs = np.zeros(na)
+        dtei = dt * ei[f]
+        for c in range(na):
+            if c < 2 * n:
+                k = c // 2
+                r = res_tan[k]
+                for c2 in range(2 * n):
+                    k2 = c2 // 2
+                    vv = V[c, 0] * V[c2, 0] + V[c, 1] * V[c2, 1] + V[c, 2] * V[c2, 2]
+                    A[c, c2] += dtei * B[k, k2] * vv
+            else:
+                k = n
+                r = res_mp
+            A[c, c] += r
+            rhs[c] = (V[c, 0] * y[k, 0] + V[c, 1] * y[k, 1] + V[c, 2] * y[k, 2]
+                      + math.sqrt(2.0 * kT * r / dt) * xi[f, c])
+        if not cholesky_inplace(A, na):
+            status[f] = 1
+            for k in range(n):
+                for a in range(3):
+                    tau_out[f, k, a] = tau[f, k, a]
+            for a in range(3):
+                xmp_out[f, a] = xmp[f, a]
+            continue
+        cholesky_solve_vec(A, rhs, na)
+        for k in range(n):
+            rotate_tangent(rhs, V, k, tau[f, k], tau[f, k], dt, tau_out[f, k])
+            nrm = math.sqrt(tau_out[f, k, 0] ** 2 + tau_out[f, k, 1] ** 2 + tau_out[f, k, 2] ** 2)
+            for a in range(3):
+                tau_out[f, k, a] /= nrm
+        for a in range(3):
+            xmp_out[f, a] = xmp[f, a] + dt * rhs[2 * n + a]
+
+
 # ------------------------------------------------------------------ integrator
 class BrownianFibres:
     """Brownian inextensible fibres, no background flow (network construction).
@@ -180,26 +302,31 @@ class BrownianFibres:
         and provides the operators).
     seed : int, SeedSequence or None
         Seed of the one ``numpy.random.default_rng`` stream of the noise.
-    bending_theta : float
-        Implicitness of the bending force in the corrector: 0.5
-        (trapezoidal, default; exact equilibrium of the linear modes at any
-        dt) or 1.0 (backward Euler).
+    scheme : {"modified_backward_euler", "backward_euler", "trapezoidal"}
+        Treatment of the bending force (see the module docstring).
+    mobility_model : {"tangent_local", "slender_body"}
+        ``slender_body`` is measured biased (module docstring).
     """
 
     def __init__(self, positions, *, kT: float, radius: float, bending_stiffness, dt: float,
                  mobility: Mobility | None = None, length: float = 1.0, seed=None,
-                 n_uniform: int = 3, bending_theta: float = 0.5,
-                 predictor_bending: bool = True):
+                 n_uniform: int = 3, scheme: str = "modified_backward_euler",
+                 mobility_model: str = "tangent_local"):
         if isinstance(kT, bool) or not isinstance(kT, (int, float, np.floating)) \
                 or not math.isfinite(kT) or kT < 0:
             raise ValueError(f"kT must be a finite number >= 0, got {kT!r}")
-        if not (math.isfinite(bending_theta) and 0.0 <= bending_theta <= 1.0):
-            raise ValueError(f"bending_theta must be in [0, 1], got {bending_theta!r}")
+        if mobility_model not in MOBILITY_MODELS:
+            raise ValueError(f"mobility_model must be one of {MOBILITY_MODELS}, "
+                             f"got {mobility_model!r}")
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {sorted(SCHEMES)}, got {scheme!r}")
         self.sim = Simulation(positions, radius=radius, bending_stiffness=bending_stiffness,
                               dt=dt, mobility=mobility, length=length, n_uniform=n_uniform)
         self.kT = float(kT)
-        self.bending_theta = float(bending_theta)
-        self.predictor_bending = bool(predictor_bending)
+        self.scheme = scheme
+        self.bending_theta = SCHEMES[scheme]
+        self.modified_noise = scheme == "modified_backward_euler"
+        self.mobility_model = mobility_model
         self.rng = np.random.default_rng(seed)
         s = self.sim
         nf, n = s.n_fibres, s.n_tangent
@@ -232,6 +359,17 @@ class BrownianFibres:
         self._V2 = np.zeros_like(self._V)
         self._tau_pm = np.empty_like(self.tau)
         self._xmp_pm = np.empty_like(self.xmp)
+        # symmetric square root of the tangent bending matrix B (PSD, rank N - 1):
+        # the modified-backward-Euler noise has generalised-force covariance kT EI B_v
+        B = self.disc.bending_tau[:n, :n]
+        lam, vec = np.linalg.eigh(0.5 * (B + B.T))
+        self._bending_sqrt = np.ascontiguousarray((vec * np.sqrt(np.clip(lam, 0.0, None))) @ vec.T)
+        self._bending_tangent = np.ascontiguousarray(B)
+        # tangent-local resistances (see the module docstring): straight-rod drag with
+        # the ellipsoidal constant c = ln(1/eps^2); rigid rotation and mean translation
+        # of a straight rod come out as in local slender-body theory
+        self.resistance_tangent, self.resistance_midpoint = tangent_local_resistance(
+            self.disc, radius, length, s.mobility.viscosity)
 
     # -------------------------------------------------------------- access
     @property
@@ -281,9 +419,13 @@ class BrownianFibres:
         nf = self.n_fibres
         na = self._A.shape[1]
         self._status[:] = 0
+        if self.mobility_model == "tangent_local":
+            self._step_tangent_local(forces)
+            return
         # random numbers, one stream, fixed order: nodal noise, then RFD direction
         xi = self.rng.standard_normal((nf, 3 * d.n_position))
         w = self.rng.standard_normal((nf, na))
+        xi_bend = self.rng.standard_normal((nf, self.tau.shape[1], 3)) if self.modified_noise else None
         ei = self.sim.bending_stiffness
         f_ext = self._zero if forces is None else np.ascontiguousarray(forces, dtype=float)
         # 1. system at X^n: mobility, K, implicit bending, explicit forces
@@ -293,6 +435,16 @@ class BrownianFibres:
             _projected_brownian_force(self._LG, xi, d.W, d.chi, d.chi_inv, self.tau,
                                       math.sqrt(2.0 * self.kT / dt), self._status, self._FP)
             _generalised_rhs(self._FP, d.chi, self._V, self._status, self._rhs)
+            if self.modified_noise:
+                # 2b. modified backward Euler: an O(1) extra generalised force with
+                # covariance kT EI B_v makes the stationary variance of every linear
+                # bending mode exactly kT / k at any dt (plain BE gives
+                # kT / k / (1 + lambda dt / 2)) while keeping BE's L-stability.
+                t = np.einsum("km,fma->fka", self._bending_sqrt, xi_bend)
+                t *= np.sqrt(self.kT * ei)[:, None, None]
+                n2 = 2 * self.tau.shape[1]
+                self._rhs[:, :n2] += np.einsum("fca,fca->fc", self._V[:, :n2],
+                                               np.repeat(t, 2, axis=1))
             # 3. Ito drift kT div(M_c) by a random finite difference on the manifold
             alpha_drift = self._rfd_drift(w)
             _add_mobility_times(self._A, alpha_drift, d.bending_tau, self._V,
@@ -306,11 +458,32 @@ class BrownianFibres:
                 self._tau_new, self._xmp_new)
         self.tau, self._tau_new = self._tau_new, self.tau
         self.xmp, self._xmp_new = self._xmp_new, self.xmp
-        self.time += dt
         self.step_count += 1
+        self.time = self.step_count * dt
         if self._n_clamped.any():
             self.clamped_total += int(self._n_clamped.sum())
             self._n_clamped[:] = 0
+
+    def _step_tangent_local(self, forces):
+        n = self.tau.shape[1]
+        nf = self.n_fibres
+        # one stream, fixed order: frame noise (nf, 2N + 3), then bending noise (nf, N, 3)
+        xi = self.rng.standard_normal((nf, 2 * n + 3))
+        xi_bend = (self.rng.standard_normal((nf, n, 3)) if self.modified_noise
+                   else np.zeros((nf, n, 3)))
+        f_ext = self._zero if forces is None else np.ascontiguousarray(forces, dtype=float)
+        if f_ext.shape != self._zero.shape:
+            raise ValueError(f"forces must have shape {self._zero.shape}, got {f_ext.shape}")
+        _tangent_local_step(self.tau, self.xmp, self.sim.bending_stiffness, f_ext, xi, xi_bend,
+                            self.disc.chi, self._bending_tangent, self._bending_sqrt,
+                            self.resistance_tangent, self.resistance_midpoint, self.kT,
+                            self.dt, self.modified_noise, self._status,
+                            self._tau_new, self._xmp_new)
+        self._check("constrained solve failed")
+        self.tau, self._tau_new = self._tau_new, self.tau
+        self.xmp, self._xmp_new = self._xmp_new, self.xmp
+        self.step_count += 1
+        self.time = self.step_count * self.dt
 
     def _rfd_drift(self, w):
         """``alpha_drift = K_x^T kT [M_c(x+) - M_c(x-)] K_x w / delta`` at X^n.
@@ -421,7 +594,8 @@ def fibre_statistics(tau, positions):
 
 def equilibrium_fibres(n_fibres, *, kT, bending_stiffness, n_tangent, dt, t_equilibrate,
                        t_sample, sample_every=1, radius=0.008, mobility=None, seed=0,
-                       spacing=2.0, bending_theta=0.5, predictor_bending=True):
+                       spacing=2.0, scheme="modified_backward_euler",
+                       mobility_model="tangent_local"):
     """Run free Brownian fibres and time-average the WLC observables per fibre.
 
     Fibres start straight on a cubic lattice (``spacing`` apart; no
@@ -447,7 +621,7 @@ def equilibrium_fibres(n_fibres, *, kT, bending_stiffness, n_tangent, dt, t_equi
     X = straight_fibres(mid, dirs, n_tangent)
     bf = BrownianFibres(X, kT=kT, radius=radius, bending_stiffness=bending_stiffness, dt=dt,
                         mobility=mobility, seed=rng.integers(2 ** 63),
-                        bending_theta=bending_theta, predictor_bending=predictor_bending)
+                        scheme=scheme, mobility_model=mobility_model)
     w0 = _t.perf_counter()
     for _ in range(int(round(t_equilibrate / dt))):
         bf.step()

@@ -89,13 +89,12 @@ def _generate(args) -> int:
     from .generate import GenerateConfig, generate_network
     from .provenance import provenance
 
-    if not args.unvalidated_brownian:
-        # The Brownian scheme does not yet reproduce worm-like-chain statistics
-        # (tests/test_brownian.py, xfail): networks built with it would be far
-        # too crumpled.  Refuse unless the user opts in knowingly.
-        raise ValueError("generate: the Brownian construction is not validated yet (free "
-                         "fibres come out too floppy; see the issue on network "
-                         "construction); pass --unvalidated-brownian to run it anyway")
+    if args.brownian_mobility == "slender_body" and not args.unvalidated_brownian:
+        # The SBT-mobility Brownian scheme has an O(1) equilibrium bias
+        # (fibrenet.brownian docstring); refuse unless the user opts in knowingly.
+        raise ValueError("generate: --brownian-mobility slender_body is not validated (free "
+                         "fibres miss the worm-like chain, see fibrenet.brownian); pass "
+                         "--unvalidated-brownian to run it anyway")
 
     cfg = GenerateConfig(
         n_fibres=args.n_fibres, box=args.box, n_tangent=args.n_tangent, n_uniform=args.n_uniform,
@@ -103,7 +102,7 @@ def _generate(args) -> int:
         k_off=args.k_off, k_on_s=args.k_on_s, k_off_s=args.k_off_s,
         crosslink_stiffness=args.crosslink_stiffness, rest_length=args.rest_length, dt=args.dt,
         t_min=args.t_min, t_max=args.t_max, window=args.window, tolerance=args.tolerance,
-        finite_part=args.mobility == "sbt")
+        finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility)
     generate_network(cfg, args.seed, out=args.out,
                      provenance_attrs=provenance(config=vars(args) | {"func": None},
                                                  seed=args.seed))
@@ -209,8 +208,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--tolerance", type=float, default=0.03, help="steady-state tolerance")
     g.add_argument("--mobility", choices=["sbt", "local"], default="local")
     g.add_argument("--out", required=True, help="network netCDF (written atomically)")
+    g.add_argument("--brownian-mobility", choices=["tangent_local", "slender_body"],
+                   default="tangent_local",
+                   help="mobility of the Brownian step (tangent_local: exact equilibrium)")
     g.add_argument("--unvalidated-brownian", action="store_true",
-                   help="run the (not yet WLC-validated) Brownian scheme anyway")
+                   help="allow --brownian-mobility slender_body (measured biased)")
     g.set_defaults(func=_generate)
     return parser
 

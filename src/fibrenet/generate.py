@@ -96,6 +96,7 @@ class GenerateConfig:
     rebuild_every: int = 1
     finite_part: bool = False
     delta: float = 0.1
+    mobility_model: str = "tangent_local"
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -121,6 +122,10 @@ class GenerateConfig:
         real("t_min", 0.0)
         real("t_max", 0.0, strict=True)
         real("delta", 0.0)
+        from .brownian import MOBILITY_MODELS
+        if self.mobility_model not in MOBILITY_MODELS:
+            raise ValueError(f"mobility_model must be one of {MOBILITY_MODELS}, got "
+                             f"{self.mobility_model!r}")
         if self.box <= self.length:
             raise ValueError(f"box ({self.box}) must be larger than a fibre (length "
                              f"{self.length})")
@@ -222,7 +227,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     bf = BrownianFibres(X, kT=cfg.kT, radius=cfg.radius, bending_stiffness=cfg.bending_stiffness,
                         dt=cfg.dt, mobility=Mobility(finite_part=cfg.finite_part,
                                                      delta=cfg.delta),
-                        length=cfg.length, seed=s_noise, n_uniform=cfg.n_uniform)
+                        length=cfg.length, seed=s_noise, n_uniform=cfg.n_uniform,
+                        mobility_model=cfg.mobility_model)
     Ru = disc.R_uniform
     kin = LinkerKinetics(np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s, cfg.k_off_s,
                          cfg.kT, cfg.crosslink_stiffness, cfg.rest_length, seed=s_kin)
@@ -287,6 +293,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "brownian_kT": cfg.kT, "construction_bending_stiffness": cfg.bending_stiffness,
         "k_on": cfg.k_on, "k_off": cfg.k_off, "k_on_s": cfg.k_on_s, "k_off_s": cfg.k_off_s,
         "crosslink_stiffness": cfg.crosslink_stiffness, "construction_dt": cfg.dt,
+        "brownian_mobility_model": cfg.mobility_model,
         "percolates_xyz": int(bool(hist["wraps_x"][-1] and hist["wraps_y"][-1]
                                    and hist["wraps_z"][-1])) if hist["time"] else 0,
     })
