@@ -35,6 +35,9 @@ shear:
   # implicit: coupled implicit cross-linkers (core.coupled), explicit: springs
   # at the start of the step (needs dt below the link relaxation time ~1e-4)
   link_scheme: implicit
+  # crank_nicolson: 2.0% (gamma_0 = 1) and 0.14% (0.05) from the reference at
+  # dt = 1e-3, against 4.5% and 0.11% for backward_euler (BENCHMARKS.md s.3)
+  time_scheme: crank_nicolson
   mobility: sbt                # sbt (local drag + finite part) or local
   # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
   # 300-fibre network the steric stress dominates (|sigma_xy| up to 4.4e3 vs

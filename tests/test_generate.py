@@ -2,6 +2,7 @@
 
 import os
 
+import numpy as np
 import pytest
 
 from fibrenet.cli import main
@@ -53,10 +54,29 @@ def test_short_run_writes_network_and_history(tmp_path):
     assert len(hist.time) == 3
 
 
-@pytest.mark.slow
-def test_small_network_percolates(tmp_path):
-    cfg = GenerateConfig(n_fibres=60, box=1.1, n_tangent=6, n_uniform=9,
-                         crosslink_stiffness=100.0, dt=5e-5, t_min=0.02, t_max=0.3,
-                         window=0.02)
-    net, hist = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
-    assert hist.attrs["steady"] == 1
+def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_path):
+    """40 fibres in a 1.1 box, every other parameter the paper's (MODEL.md s.1).
+
+    Measured (one thread): steady and percolating in x, y, z at t = 0.4,
+    53 links, about 2 s of wall time.  Seeds 1 and 2 give different networks.
+    """
+    import time
+
+    nets = []
+    for seed in (1, 2):
+        cfg = GenerateConfig(n_fibres=40, box=1.1, t_max=2.0)
+        t0 = time.perf_counter()
+        net, hist = generate_network(cfg, seed=seed, out=tmp_path / f"net{seed}.nc")
+        wall = time.perf_counter() - t0
+        assert wall < 60.0
+        assert hist.attrs["steady"] == 1
+        assert bool(hist.wraps_x[-1]) and bool(hist.wraps_y[-1]) and bool(hist.wraps_z[-1])
+        assert net.n_links >= net.n_fibres          # a spanning network needs >= 1 per fibre
+        # double-network labels: half the fibres in each subnetwork
+        assert np.bincount(net.groups).tolist() == [20, 20]
+        # at most one link end per site
+        ends = net.link_fibres * net.n_uniform + net.link_sites
+        assert len(np.unique(ends)) == ends.size
+        nets.append(net)
+    assert nets[0].n_links != nets[1].n_links or not np.array_equal(
+        nets[0].link_fibres, nets[1].link_fibres)

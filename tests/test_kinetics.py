@@ -309,3 +309,96 @@ def test_zero_kT_window_collapses():
     # not be a candidate; a pair off ell never is
     kin2 = LinkerKinetics(**dict(GOOD, kT=0.0, site_positions=two_site_positions(ELL + 1e-3)))
     assert kin2.candidate_pairs.shape == (0, 2)
+
+
+# ----------------------------------------------------- one link per site, dangling pool
+# OneLinkPerSiteKinetics: analytic equilibrium.
+#
+# Dangling linkers on a site form an M/M/infinity queue (births k_on, deaths
+# k_off each): Poisson(x), x = k_on / k_off, mean = variance = x, whatever the
+# link state.  A set of sites that are pairwise in the window, each site
+# holding at most one link end, has link configurations (matchings) M with
+#
+#     pi(M)  proportional to  prod_{(s,t) in M} c_st,   c_st = 2 x k_on_s w_st / k_off_s
+#
+# (detailed balance: forming s-t from a dangling linker on s at rate
+# n_s k_on_s w, releasing either end at k_off_s / 2 and leaving a dangling
+# linker on the kept end; the Poisson weights supply the factor x).  Sampling
+# errors: batch means over 20 consecutive batches of the run (each much longer
+# than the relaxation time), |estimate - exact| < 4 standard errors.
+
+
+def _batched(kin, t_burn, t_batch, n_batches=20):
+    from fibrenet.kinetics import OneLinkPerSiteKinetics  # noqa: F401
+    kin.accumulate = True
+    kin.advance(t_burn)
+    out_single, out_sq, out_linked = [], [], []
+    for _ in range(n_batches):
+        kin.acc_single[:] = kin.acc_single_sq[:] = kin.acc_linked[:] = 0.0
+        kin.advance(t_batch)
+        out_single.append(kin.acc_single / t_batch)
+        out_sq.append(kin.acc_single_sq / t_batch)
+        out_linked.append(kin.acc_linked / t_batch)
+    return np.array(out_single), np.array(out_sq), np.array(out_linked)
+
+
+def _mean_se(a):
+    return a.mean(axis=0), a.std(axis=0, ddof=1) / np.sqrt(a.shape[0])
+
+
+def test_one_link_dangling_linkers_are_poisson():
+    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    x = 2.0
+    X = np.array([[[0.2, 0.2, 0.2]], [[0.9, 0.9, 0.9]]])     # far apart: no candidates
+    kin = OneLinkPerSiteKinetics(X, BOX, 2.0, 1.0, 0.5, 3.0, KT, KC, ELL, seed=3)
+    assert len(kin.candidate_pairs) == 0
+    single, sq, _ = _batched(kin, 20.0, 500.0)
+    m, se_m = _mean_se(single)
+    var = sq.mean(axis=0) - single.mean(axis=0) ** 2
+    assert np.all(np.abs(m - x) < 4 * se_m)
+    assert np.all(se_m < 0.02 * x)
+    # variance of a Poisson count = its mean (batch spread of the second moment)
+    _, se_sq = _mean_se(sq)
+    assert np.all(np.abs(var - x) < 4 * se_sq + 4 * 2 * x * se_m)
+
+
+def test_one_link_three_sites_match_the_matching_distribution():
+    """Three mutually-in-window sites on three fibres: P(no link), P(link ab), ..."""
+    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
+    x = k_on / k_off
+    a = np.array([0.5, 0.5, 0.5])
+    X = np.stack([a, a + [ELL + 0.01, 0, 0], a + [0.0, ELL - 0.005, 0.0]])[:, None, :]
+    kin = OneLinkPerSiteKinetics(X, BOX, k_on, k_off, k_on_s, k_off_s, KT, KC, ELL, seed=5)
+    assert len(kin.candidate_pairs) == 3
+    c = {tuple(p): 2 * x * k_on_s * w / k_off_s
+         for p, w in zip(kin.candidate_pairs, kin.candidate_weights)}
+    Z = 1.0 + sum(c.values())
+    # P(site s linked) = sum of c over the pairs containing s, / Z
+    expect = np.array([sum(v for p, v in c.items() if s in p) for s in range(3)]) / Z
+    single, _, linked = _batched(kin, 20.0, 400.0)
+    m, se = _mean_se(linked)
+    assert np.all(np.abs(m - expect) < 4 * se)
+    assert np.all(se < 0.02)
+    ms, se_s = _mean_se(single)
+    assert np.all(np.abs(ms - x) < 4 * se_s)
+    # never more than one link end per site, partners symmetric
+    p = kin._partner
+    assert np.all((p < 0) | (p[np.maximum(p, 0)] == np.arange(3)))
+
+
+def test_one_link_paper_rates_links_every_in_window_pair_and_is_reproducible():
+    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    X = two_site_positions(ELL + 0.5 * WINDOW)
+    runs = []
+    for seed in (11, 11, 12):
+        kin = OneLinkPerSiteKinetics(X, BOX, **PAPER, kT=KT, K_c=KC, ell=ELL, seed=seed)
+        for _ in range(5):
+            kin.advance(0.2)
+        runs.append((kin.n_single.copy(), kin.counts()["double"], kin.n_events))
+        fibres, sites, shifts, rest = kin.links()
+        validate_link_arrays(fibres, sites, shifts, rest, n_fibres=2, n_uniform=1)
+    # odds of the linked state 2 x k_on_s w / k_off_s ~ 1e5: linked
+    assert runs[0][1] == 1
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][2] == runs[1][2]
+    assert runs[0][2] != runs[2][2]

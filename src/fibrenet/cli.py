@@ -102,7 +102,8 @@ def _generate(args) -> int:
         k_off=args.k_off, k_on_s=args.k_on_s, k_off_s=args.k_off_s,
         crosslink_stiffness=args.crosslink_stiffness, rest_length=args.rest_length, dt=args.dt,
         t_min=args.t_min, t_max=args.t_max, window=args.window, tolerance=args.tolerance,
-        finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility)
+        finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility,
+        site_model=args.site_model)
     generate_network(cfg, args.seed, out=args.out,
                      provenance_attrs=provenance(config=vars(args) | {"func": None},
                                                  seed=args.seed))
@@ -211,6 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--brownian-mobility", choices=["tangent_local", "slender_body"],
                    default="tangent_local",
                    help="mobility of the Brownian step (tangent_local: exact equilibrium)")
+    g.add_argument("--site-model", choices=["one_link_per_site", "exclusive"],
+                   default="one_link_per_site",
+                   help="linker occupancy per binding site (see fibrenet.kinetics)")
     g.add_argument("--unvalidated-brownian", action="store_true",
                    help="allow --brownian-mobility slender_body (measured biased)")
     g.set_defaults(func=_generate)

@@ -59,7 +59,10 @@ import numpy as np
 from .brownian import BrownianFibres
 from .core.chebyshev import discretisation
 from .core.links import _link_forces
-from .kinetics import DOUBLE, EMPTY, SINGLE, LinkerKinetics
+from .kinetics import LinkerKinetics, OneLinkPerSiteKinetics
+
+#: linker site models (see fibrenet.kinetics)
+SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics, "exclusive": LinkerKinetics}
 from .network import Network
 from .percolation import percolation
 from .simulation import Mobility, straight_fibres
@@ -97,6 +100,7 @@ class GenerateConfig:
     finite_part: bool = False
     delta: float = 0.1
     mobility_model: str = "tangent_local"
+    site_model: str = "one_link_per_site"
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -123,6 +127,9 @@ class GenerateConfig:
         real("t_max", 0.0, strict=True)
         real("delta", 0.0)
         from .brownian import MOBILITY_MODELS
+        if self.site_model not in SITE_MODELS:
+            raise ValueError(f"site_model must be one of {sorted(SITE_MODELS)}, got "
+                             f"{self.site_model!r}")
         if self.mobility_model not in MOBILITY_MODELS:
             raise ValueError(f"mobility_model must be one of {MOBILITY_MODELS}, got "
                              f"{self.mobility_model!r}")
@@ -230,7 +237,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                         length=cfg.length, seed=s_noise, n_uniform=cfg.n_uniform,
                         mobility_model=cfg.mobility_model)
     Ru = disc.R_uniform
-    kin = LinkerKinetics(np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s, cfg.k_off_s,
+    kin = SITE_MODELS[cfg.site_model](np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s,
+                                      cfg.k_off_s,
                          cfg.kT, cfg.crosslink_stiffness, cfg.rest_length, seed=s_kin)
     groups = np.zeros(nf, dtype=np.int64)
     stress = np.zeros((1, 3, 3))
@@ -260,11 +268,11 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         if len(links[0]):
             _check_link_lengths(Xn, Ru, links, L, step)
         if step % sample_every == 0 or step == n_max:
-            c = np.bincount(kin._state, minlength=3)
+            c = kin.counts()
             ree = np.linalg.norm(Xn[:, -1] - Xn[:, 0], axis=1).mean()
             p = percolation(nf, links[0], links[2])
-            for k, v in (("time", bf.time), ("empty_sites", c[EMPTY]), ("single", c[SINGLE]),
-                         ("double", c[DOUBLE] // 2), ("end_to_end", ree),
+            for k, v in (("time", bf.time), ("empty_sites", c["empty_sites"]),
+                         ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
                          ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]),
                          ("wraps_z", p.wraps[2]),
                          ("spanning_cluster_size", p.spanning_cluster_size)):
@@ -293,11 +301,14 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "brownian_kT": cfg.kT, "construction_bending_stiffness": cfg.bending_stiffness,
         "k_on": cfg.k_on, "k_off": cfg.k_off, "k_on_s": cfg.k_on_s, "k_off_s": cfg.k_off_s,
         "crosslink_stiffness": cfg.crosslink_stiffness, "construction_dt": cfg.dt,
-        "brownian_mobility_model": cfg.mobility_model,
+        "brownian_mobility_model": cfg.mobility_model, "linker_site_model": cfg.site_model,
         "percolates_xyz": int(bool(hist["wraps_x"][-1] and hist["wraps_y"][-1]
                                    and hist["wraps_z"][-1])) if hist["time"] else 0,
     })
-    net = Network(positions=Xn, groups=groups, link_fibres=links[0], link_sites=links[1],
+    # subnetwork labels for the double networks (MODEL.md s.11: half the fibres in
+    # each): fibres are i.i.d. at the start, so the index split is a random split
+    labels = (np.arange(nf) >= nf // 2).astype(np.int64)
+    net = Network(positions=Xn, groups=labels, link_fibres=links[0], link_sites=links[1],
                   link_shifts=links[2], rest_lengths=links[3], box=L, length=cfg.length,
                   radius=cfg.radius, n_tangent=cfg.n_tangent, n_uniform=cfg.n_uniform,
                   attrs=attrs)
