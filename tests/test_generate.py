@@ -64,7 +64,7 @@ def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_
 
     nets = []
     for seed in (1, 2):
-        cfg = GenerateConfig(n_fibres=40, box=1.1, t_max=2.0)
+        cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
         t0 = time.perf_counter()
         net, hist = generate_network(cfg, seed=seed, out=tmp_path / f"net{seed}.nc")
         wall = time.perf_counter() - t0

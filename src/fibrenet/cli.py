@@ -203,9 +203,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--crosslink-stiffness", type=float, default=800.0)
     g.add_argument("--rest-length", type=float, default=0.02)
     g.add_argument("--dt", type=float, default=1e-4)
-    g.add_argument("--t-min", type=float, default=0.2)
-    g.add_argument("--t-max", type=float, default=2.0, help="time cap (warning if reached)")
-    g.add_argument("--window", type=float, default=0.1, help="steady-state window")
+    g.add_argument("--t-min", type=float, default=2.0,
+                   help="no steady-state test before this time")
+    g.add_argument("--t-max", type=float, default=10.0, help="time cap (warning if reached)")
+    g.add_argument("--window", type=float, default=0.5, help="steady-state window")
     g.add_argument("--tolerance", type=float, default=0.03, help="steady-state tolerance")
     g.add_argument("--mobility", choices=["sbt", "local"], default="local")
     g.add_argument("--out", required=True, help="network netCDF (written atomically)")

@@ -91,9 +91,9 @@ class GenerateConfig:
     crosslink_stiffness: float = 800.0
     rest_length: float = 0.02
     dt: float = 1e-4
-    t_min: float = 0.2
-    t_max: float = 2.0
-    window: float = 0.1
+    t_min: float = 2.0
+    t_max: float = 10.0
+    window: float = 0.5
     tolerance: float = 0.03
     sample_interval: float = 0.005
     rebuild_every: int = 1
