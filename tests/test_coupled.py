@@ -102,6 +102,49 @@ def test_crank_nicolson_is_second_order_for_a_rotating_rod():
     assert e[1] < 5e-5  # backward Euler: 1e-3 at this dt
 
 
+def _sheared_network_run(net, dt, t_end):
+    sim = fibrenet.Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=dt,
+                              links=net.links, crosslink_stiffness=800.0, box=net.box,
+                              volume=net.box ** 3, link_scheme="implicit",
+                              time_scheme="crank_nicolson", flow=fibrenet.OscillatoryShear(1.0),
+                              sample_interval=dt)
+    ds = sim.advance(t_end)
+    # sigma_xy per mechanism (constraint, bending, crosslink), summed over groups
+    return ds.time.values, ds.stress_by_mechanism.values[:, :, :, 0, 1].sum(axis=1), \
+        sim.positions
+
+
+def test_crank_nicolson_stress_is_second_order_on_a_sheared_network():
+    """Regression: CN's stress was first order on cross-linked networks at large strain
+    (error ratios 1.1-2.4 here).  The implicit link force missed the Lees-Edwards shift
+    change of links across the gradient boundary, and was linearised about X^n with the
+    PSD-clipped Hessian (an O(dt) force error for compressed links); it is now linearised
+    about the extrapolated midpoint at the midpoint strain.  gamma_0 = 1, sigma_xy of every
+    mechanism and the positions against CN at dt = 1.25e-4 (first samples skipped: the
+    first step has no history and is first order)."""
+    from scipy.interpolate import CubicSpline
+
+    net = random_network(20, box=0.7, n_tangent=8, seed=1, link_cutoff=0.1,
+                         rest_length="initial")
+    assert np.count_nonzero(net.link_shifts[:, 1]) > 0  # links across the gradient boundary
+    t_end = 0.5
+    tr, sr, Xr = _sheared_network_run(net, 1.25e-4, t_end)
+    err = []
+    for dt in (2e-3, 1e-3):
+        t, s, X = _sheared_network_run(net, dt, t_end)
+        keep = t > 0.1
+        ref = CubicSpline(tr, sr)(t[keep])
+        scale = np.sqrt(np.mean(ref.sum(axis=1) ** 2))
+        e = [np.sqrt(np.mean((s[keep].sum(axis=1) - ref.sum(axis=1)) ** 2)) / scale]
+        e += [np.sqrt(np.mean((s[keep, m] - ref[:, m]) ** 2)) / scale for m in range(3)]
+        err.append(np.array(e + [np.abs(X - Xr).max()]))
+    ratio = err[0] / err[1]
+    # measured: total 3.96, constraint 3.95, bending 4.07, crosslink 3.94, positions 3.52
+    # (before the fix: 1.41, 1.30, 2.01, 2.38, 1.12)
+    assert np.all(ratio > 3.3), (err, ratio)
+    assert err[1][0] < 1.5e-3, err  # total sigma_xy, measured 5.5e-4 (before: 1.5e-2)
+
+
 def test_bad_scheme_names():
     with pytest.raises(ValueError, match="time_scheme"):
         fibrenet.Simulation(X2, radius=0.008, bending_stiffness=1.0, dt=1e-3, time_scheme="rk4")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from fibrenet.core.chebyshev import discretisation
-from fibrenet.core.links import (Links, link_forces, link_hessian_blocks, link_vectors)
+from fibrenet.core.links import (Links, _linearised_link_forces, link_forces, link_hessian_blocks,
+                                 link_vectors)
 from fibrenet.core.periodic import (image_shift_vectors, minimum_image, reduce_strain,
                                     to_lab, wrap_deforming)
 
@@ -252,6 +253,52 @@ def test_hessian_psd_when_compressed():
                                K * np.eye(3), atol=1e-9 * K)
     res = link_forces(X0, zero, DISC, K, BOX, 0.0)
     assert np.all(np.isfinite(res.forces)) and np.abs(res.forces).max() < 1e-9
+
+
+def _linearised(X_a, X_n, links, g_a, g_t):
+    H = link_hessian_blocks(X_a, links, DISC, K, BOX, g_a)
+    r_a = np.empty((len(links), 3))
+    f = np.empty((len(links), 3))
+    nodal = np.zeros_like(X_a)
+    _linearised_link_forces(X_a, X_n, DISC.R_uniform, links.fibres, links.sites, links.shifts,
+                            links.rest_lengths, K, BOX, g_a, g_t, H, r_a, f, nodal)
+    return r_a, f, nodal
+
+
+def test_linearised_link_forces_follow_the_strain_and_the_configuration():
+    """The constant part of the implicit link force is f(r_a) - h (r_t - r_a), with
+    r_t at the target strain: it matches the exact force at r(X^n, g_t) to second order
+    in (r_t - r_a), also for links across the gradient boundary (where only the strain
+    moves r) -- the term the implicit link solve used to miss."""
+    X = bent_fibres(4, 21)
+    links = random_links(4, 12, 22)
+    links = Links(links.fibres, links.sites, np.tile([0, 1, 0], (12, 1)), np.full(12, 0.01))
+    assert np.all(np.linalg.norm(reference_link_vectors(X, links, 0.3), axis=1) > 0.05)
+    exact = link_forces(X, links, DISC, K, BOX, 0.3)
+    rng = np.random.default_rng(23)
+    dX = rng.standard_normal(X.shape)
+    errors = []
+    for h in (1e-2, 5e-3):
+        # assembly configuration and strain off the target by O(h)
+        r_a, f, nodal = _linearised(X + h * dX, X, links, 0.3 - h, 0.3)
+        np.testing.assert_allclose(r_a, reference_link_vectors(X + h * dX, links, 0.3 - h),
+                                   atol=1e-13)
+        d = np.linalg.norm(reference_link_vectors(X, links, 0.3), axis=1)
+        r = reference_link_vectors(X, links, 0.3)
+        f_exact = -K * ((d - 0.01) / d)[:, None] * r
+        errors.append(np.abs(f - f_exact).max())
+        # nodal forces: the link forces through R_u
+        ref_nodal = np.zeros_like(X)
+        R = DISC.R_uniform
+        for k in range(len(links)):
+            (i, j), (p, q) = links.fibres[k], links.sites[k]
+            ref_nodal[i] += R[p][:, None] * f[k]
+            ref_nodal[j] -= R[q][:, None] * f[k]
+        np.testing.assert_allclose(nodal, ref_nodal, atol=1e-10 * K)
+    assert 3.5 < errors[0] / errors[1] < 4.5, errors
+    # at the target itself, the exact force
+    _, f, nodal = _linearised(X, X, links, 0.3, 0.3)
+    np.testing.assert_allclose(nodal, exact.forces, atol=1e-10 * K)
 
 
 # ---------------------------------------------------------------------------

@@ -22,8 +22,8 @@ from . import __version__
 from .core.chebyshev import Discretisation, discretisation
 from .core.mobility import local_drag_coefficient
 from .core.coupled import build_preconditioner, implicit_link_correction, pcg
-from .core.links import (_link_forces, _link_hessian_blocks, _link_vectors, as_links,
-                         validate_link_arrays)
+from .core.links import (_link_forces, _link_hessian_blocks, _linearised_link_forces,
+                         as_links, validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, assemble_fibres_at,
                             finish_fibres_at, positions_from_state, solve_fibre_blocks)
 from .flow import NoFlow, OscillatoryShear, SteadyShear
@@ -179,7 +179,8 @@ class Simulation:
         First-order backward Euler (bending and implicit links at t^{n+1}),
         or second-order Crank-Nicolson: mobility, K and explicit forces at the
         extrapolated midpoint ``3/2 X^n - 1/2 X^{n-1}``, bending and implicit
-        links at ``(X^n + X^{n+1})/2``.
+        links at ``(X^n + X^{n+1})/2`` (implicit links linearised about the
+        extrapolated midpoint, at the midpoint strain).
     """
 
     def __init__(self, positions, *, radius: float, bending_stiffness, dt: float,
@@ -415,14 +416,28 @@ class Simulation:
         if self._n_links:
             lk = self.links
             X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
-            # explicit springs act at the assembly configuration; implicit
-            # ones are linearised about X^n (the state the increment starts from)
-            X_base, g_base = (self.positions, g0) if implicit else (X_a, g_a)
             link_force = np.zeros_like(self._zero_force)
-            link_stress = np.zeros((self.n_groups, 3, 3))
-            _link_forces(X_base, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
-                         self.crosslink_stiffness, self.box, g_base, link_force, link_stress,
-                         self.groups)
+            if implicit:
+                # target: the link vectors at t_n + theta dt, r(X^n, g(t_n + theta dt)) +
+                # theta dt J alpha (the strain term moves the image of links across the
+                # gradient boundary); linearised about the assembly configuration
+                # (X_a, g_a), so the PSD-clipped Hessian errs by O(dt^2) for CN
+                X_n = X_a if tau_a is self.tau else self.positions
+                g_t = self.flow.strain(t0 + theta * self.dt)
+                _link_hessian_blocks(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
+                                     lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
+                                     self._hess)
+                r_a = np.empty((self._n_links, 3))
+                f_lin = np.empty((self._n_links, 3))
+                _linearised_link_forces(X_a, X_n, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
+                                        lk.rest_lengths, self.crosslink_stiffness, self.box,
+                                        g_a, g_t, self._hess, r_a, f_lin, link_force)
+            else:
+                # explicit springs act at the assembly configuration
+                link_stress = np.zeros((self.n_groups, 3, 3))
+                _link_forces(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
+                             self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
+                             self.groups)
             forces = forces + link_force
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
@@ -434,14 +449,14 @@ class Simulation:
                         self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
         self._check_status(t0)
         if implicit:
-            self._coupled_solve(X_base, g_base, t0, theta * self.dt)
+            self._coupled_solve(t0, theta * self.dt)
             link_force_impl = np.zeros_like(self._zero_force)
             dforce = np.empty((self._n_links, 3))
             implicit_link_correction(lk.fibres, lk.sites, self._hess, self._RuChi, d.R_uniform,
                                      self._V, self._alpha, theta * self.dt, self.n_tangent,
                                      link_force_impl, dforce)
             forces = forces + link_force_impl
-            link_stress = self._link_stress(X_a, g_a, X_base, g_base, dforce)
+            link_stress = self._link_stress(r_a, f_lin + dforce)
         else:
             solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
             self._check_status(t0)
@@ -471,16 +486,11 @@ class Simulation:
             self._n_clamped[:] = 0
         return self._fibre_stress / self.volume, other
 
-    def _link_stress(self, X_a, g_a, X_base, g_base, dforce):
-        """-(1/V) sum_l r_l f_l^T with r at the assembly configuration and the
-        implicit force f(X^n) + df, split half/half between the two groups."""
-        r_base = self._link_r(X_base, g_base)
-        r_a = r_base if X_a is X_base else self._link_r(X_a, g_a)
+    def _link_stress(self, r_a, f):
+        """-(1/V) sum_l r_l f_l^T with r at the assembly configuration and f the
+        implicit force (constant part + the solved increment), split half/half
+        between the two groups."""
         lk = self.links
-        norm = np.linalg.norm(r_base, axis=1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            unit = np.where(norm[:, None] > 0, r_base / norm[:, None], 0.0)
-        f = -self.crosslink_stiffness * (norm - lk.rest_lengths)[:, None] * unit + dforce
         per_link = -np.einsum("la,lb->lab", r_a, f) / self.volume
         out = np.zeros((self.n_groups, 3, 3))
         gi, gj = self.groups[lk.fibres[:, 0]], self.groups[lk.fibres[:, 1]]
@@ -495,17 +505,10 @@ class Simulation:
                       else "constrained solve failed (matrix not positive definite)")
             raise FibreBlowUp(self.step_count, t0, f, reason)
 
-    def _link_r(self, X, strain):
-        r = np.empty((self._n_links, 3))
-        _link_vectors(X, self.disc.R_uniform, self.links.fibres, self.links.sites,
-                      self.links.shifts, self.box, strain, r)
-        return r
-
-    def _coupled_solve(self, X, strain, t0, coupling_dt):
-        """Implicit links: PCG on all fibres' alphas (see core.coupled)."""
-        d, lk = self.disc, self.links
-        _link_hessian_blocks(X, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
-                             self.crosslink_stiffness, self.box, strain, self._hess)
+    def _coupled_solve(self, t0, coupling_dt):
+        """Implicit links: PCG on all fibres' alphas (see core.coupled), with the
+        link Hessian blocks already in ``self._hess``."""
+        lk = self.links
         bad = build_preconditioner(self._A, lk.fibres, lk.sites, self._hess, self._RuChi,
                                    self._V, coupling_dt, self.n_tangent, self._P)
         if bad >= 0:

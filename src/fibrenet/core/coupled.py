@@ -1,20 +1,24 @@
 """Implicit cross-linkers coupled across the network (PCG on the fibres' alphas).
 
 Explicit springs limit dt to the link relaxation time.  Here each link force
-is linearised about X^n with the positive-semidefinite part ``h_l`` of its
-Hessian (``links._link_hessian_blocks``),
+at the step's target time t_n + theta dt (theta = 1 backward Euler, 1/2
+Crank-Nicolson) is linearised about the assembly configuration r_a (X^n for
+backward Euler, the extrapolated midpoint for Crank-Nicolson) with the
+positive-semidefinite part ``h_l`` of its Hessian there
+(``links._link_hessian_blocks``, ``links._linearised_link_forces``),
 
-    f_l(X^{n+1}) ~ f_l(X^n) - h_l dr_l,   dr_l = dt (J_li alpha_i - J_lj alpha_j),
+    f_l ~ f_l(r_a) - h_l (r_t - r_a) - h_l dr_l,
+    r_t = r_l(X^n, g(t_n + theta dt)),   dr_l = theta dt (J_li alpha_i - J_lj alpha_j),
 
 where ``J_le = R_u[p] K_e`` maps fibre e's kinematic unknowns to the
 velocity of its binding site.  With the per-fibre Schur complements A_f
 from ``timestep.assemble_fibres`` this gives one symmetric
 positive-definite system for all alphas,
 
-    (A + dt sum_l B_l^T h_l B_l) alpha = rhs,
+    (A + theta dt sum_l B_l^T h_l B_l) alpha = rhs,
 
 solved by conjugate gradients preconditioned with each fibre's diagonal
-block ``A_f + dt sum_{l at f} J_lf^T h_l J_lf`` (Cholesky-factorised).  The
+block ``A_f + theta dt sum_{l at f} J_lf^T h_l J_lf`` (Cholesky-factorised).  The
 site Jacobians are never stored: ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]``.
 
 Every reduction runs in a fixed order, so the iterates (and the answer) do

@@ -212,6 +212,67 @@ def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_leng
     return out
 
 
+@njit(cache=True)
+def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
+                            stiffness, box, strain_a, strain_t, hess, r_a_out, f_out,
+                            forces_out):
+    """Constant part of the implicit (linearised) link forces of one step.
+
+    The implicit step wants each link force at its target link vector
+    ``r_t + dr``, where ``r_t = r(X^n, g(t_target))`` and ``dr`` is the
+    kinematic increment ``theta dt (J_i alpha_i - J_j alpha_j)`` solved for.
+    The force is linearised about the assembly configuration
+    ``r_a = r(X_a, strain_a)`` with the PSD Hessian ``h`` (``hess``, from
+    `_link_hessian_blocks` at the same configuration)::
+
+        f(r_t + dr) ~ f(r_a) - h (r_t - r_a) - h dr.
+
+    ``f_out`` (nl, 3) receives the constant part ``f(r_a) - h (r_t - r_a)``
+    (force on end i), ``r_a_out`` (nl, 3) the link vectors r_a, and the nodal
+    forces are *added* to ``forces_out``.  Two things make this consistent
+    to second order for Crank-Nicolson (X_a the extrapolated midpoint, r_t
+    the midpoint strain): ``r_t`` carries the change of the Lees-Edwards
+    image shift ``-L n_y (g_t - g^n) e_x`` of links across the gradient
+    boundary, which ``dr`` (fibre motion only) does not; and ``r_t + dr -
+    r_a = O(dt^2)``, so dropping the negative part of the Hessian costs
+    O(dt^2) in the force, not O(dt) as when linearising about X^n.
+    """
+    npos = X_a.shape[1]
+    for k in range(link_fibres.shape[0]):
+        i = link_fibres[k, 0]
+        j = link_fibres[k, 1]
+        p = link_sites[k, 0]
+        q = link_sites[k, 1]
+        a0, a1, a2 = _link_vector(X_a, R_u, i, j, p, q, link_shifts[k, 0], link_shifts[k, 1],
+                                  link_shifts[k, 2], box, strain_a)
+        t0, t1, t2 = _link_vector(X_n, R_u, i, j, p, q, link_shifts[k, 0], link_shifts[k, 1],
+                                  link_shifts[k, 2], box, strain_t)
+        d = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        c = -stiffness * (d - rest_lengths[k]) / d if d > 0.0 else 0.0
+        e0 = t0 - a0
+        e1 = t1 - a1
+        e2 = t2 - a2
+        h = hess[k]
+        f0 = c * a0 - (h[0, 0] * e0 + h[0, 1] * e1 + h[0, 2] * e2)
+        f1 = c * a1 - (h[1, 0] * e0 + h[1, 1] * e1 + h[1, 2] * e2)
+        f2 = c * a2 - (h[2, 0] * e0 + h[2, 1] * e1 + h[2, 2] * e2)
+        r_a_out[k, 0] = a0
+        r_a_out[k, 1] = a1
+        r_a_out[k, 2] = a2
+        f_out[k, 0] = f0
+        f_out[k, 1] = f1
+        f_out[k, 2] = f2
+        for a in range(npos):
+            rp = R_u[p, a]
+            rq = R_u[q, a]
+            forces_out[i, a, 0] += rp * f0
+            forces_out[i, a, 1] += rp * f1
+            forces_out[i, a, 2] += rp * f2
+            forces_out[j, a, 0] -= rq * f0
+            forces_out[j, a, 1] -= rq * f1
+            forces_out[j, a, 2] -= rq * f2
+
+
 # ---------------------------------------------------------------------------
 # link table and validation
 # ---------------------------------------------------------------------------
