@@ -27,16 +27,17 @@ directions: [x, y, z]     # flow direction
 
 shear:
   cycles: 20
-  # Time step. 1e-3 is a placeholder: the converged value comes from the
-  # dt study in BENCHMARKS.md (paper: 1e-5; ours: the largest dt shown converged).
+  # Time step (paper: 1e-5; ours: the largest dt shown converged to < 1% in
+  # sigma_xy and G'_1, G''_1 at both amplitudes, BENCHMARKS.md s.3).
   dt: 1.0e-3
   samples_per_cycle: 100
   crosslink_stiffness: 800.0   # K_c
   # implicit: coupled implicit cross-linkers (core.coupled), explicit: springs
   # at the start of the step (needs dt below the link relaxation time ~1e-4)
   link_scheme: implicit
-  # crank_nicolson: 2.0% (gamma_0 = 1) and 0.14% (0.05) from the reference at
-  # dt = 1e-3, against 4.5% and 0.11% for backward_euler (BENCHMARKS.md s.3)
+  # crank_nicolson at dt = 1e-3: 0.30% (gamma_0 = 1) and 0.006% (0.05) relative
+  # L2 from the converged reference; backward_euler 1.6% at gamma_0 = 1
+  # (BENCHMARKS.md s.3)
   time_scheme: crank_nicolson
   mobility: sbt                # sbt (local drag + finite part) or local
   # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
