@@ -67,7 +67,7 @@ from numba import njit, prange
 from .core._jit import FASTMATH
 from .core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
 from .core.mobility import straight_rod_mobility
-from .core.timestep import (STATUS_OK, _normal_basis, assemble_fibres, positions_from_state,
+from .core.timestep import (STATUS_OK, assemble_fibres, fill_frame, positions_from_state,
                             rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
@@ -225,16 +225,8 @@ def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_ta
     na = 2 * n + 3
     n_pos = n + 1
     for f in prange(nf):
-        V = np.zeros((na, 3))
-        n1 = np.empty(3)
-        n2 = np.empty(3)
-        for k in range(n):
-            _normal_basis(tau[f, k], n1, n2)
-            for a in range(3):
-                V[2 * k, a] = n1[a]
-                V[2 * k + 1, a] = n2[a]
-        for b in range(3):
-            V[2 * n + b, b] = 1.0
+        V = np.empty((na, 3))
+        fill_frame(tau[f], V)
         # generalised tangent forces y_k (3-vectors) and the midpoint force
         y = np.zeros((n_pos, 3))
         for k in range(n_pos):

@@ -69,11 +69,12 @@ import math
 import numbers
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from .core.periodic import minimum_image
 
-__all__ = ["LinkerKinetics", "EMPTY", "SINGLE", "DOUBLE"]
+__all__ = ["LinkerKinetics", "OneLinkPerSiteKinetics", "EMPTY", "SINGLE", "DOUBLE"]
 
 #: site states
 EMPTY, SINGLE, DOUBLE = 0, 1, 2
@@ -379,8 +380,6 @@ class LinkerKinetics:
 # ---------------------------------------------------------------------------
 # one link per site, dangling linkers never block (the construction default)
 # ---------------------------------------------------------------------------
-from numba import njit  # noqa: E402
-
 #: uniforms consumed per event (waiting time, channel, which, which end)
 _U_PER_EVENT = 4
 

@@ -50,6 +50,20 @@ __all__ = [
 # numba kernels
 # ---------------------------------------------------------------------------
 
+@njit(cache=True, inline="always")
+def _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2):
+    """Nodal forces of a link force f on site p of fibre i (+f) and site q of fibre j (-f)."""
+    for a in range(R_u.shape[1]):
+        rp = R_u[p, a]
+        rq = R_u[q, a]
+        forces_out[i, a, 0] += rp * f0
+        forces_out[i, a, 1] += rp * f1
+        forces_out[i, a, 2] += rp * f2
+        forces_out[j, a, 0] -= rq * f0
+        forces_out[j, a, 1] -= rq * f1
+        forces_out[j, a, 2] -= rq * f2
+
+
 @njit(cache=True)
 def _link_vector(X, R_u, i, j, p, q, nx, ny, nz, box, strain):
     """Lab-frame link vector r of one link (see module docstring).
@@ -129,7 +143,6 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
     """
     inv_vol = 1.0 / (box * box * box)
     energy = 0.0
-    npos = X.shape[1]
     for k in range(link_fibres.shape[0]):
         i = link_fibres[k, 0]
         j = link_fibres[k, 1]
@@ -147,15 +160,7 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
         f0 = c * r0
         f1 = c * r1
         f2 = c * r2
-        for a in range(npos):
-            rp = R_u[p, a]
-            rq = R_u[q, a]
-            forces_out[i, a, 0] += rp * f0
-            forces_out[i, a, 1] += rp * f1
-            forces_out[i, a, 2] += rp * f2
-            forces_out[j, a, 0] -= rq * f0
-            forces_out[j, a, 1] -= rq * f1
-            forces_out[j, a, 2] -= rq * f2
+        _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2)
         gi = fibre_group[i]
         gj = fibre_group[j]
         # the same weight for both groups when they differ: half each
@@ -237,7 +242,6 @@ def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts,
     r_a = O(dt^2)``, so dropping the negative part of the Hessian costs
     O(dt^2) in the force, not O(dt) as when linearising about X^n.
     """
-    npos = X_a.shape[1]
     for k in range(link_fibres.shape[0]):
         i = link_fibres[k, 0]
         j = link_fibres[k, 1]
@@ -262,15 +266,7 @@ def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts,
         f_out[k, 0] = f0
         f_out[k, 1] = f1
         f_out[k, 2] = f2
-        for a in range(npos):
-            rp = R_u[p, a]
-            rq = R_u[q, a]
-            forces_out[i, a, 0] += rp * f0
-            forces_out[i, a, 1] += rp * f1
-            forces_out[i, a, 2] += rp * f2
-            forces_out[j, a, 0] -= rq * f0
-            forces_out[j, a, 1] -= rq * f1
-            forces_out[j, a, 2] -= rq * f2
+        _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2)
 
 
 # ---------------------------------------------------------------------------

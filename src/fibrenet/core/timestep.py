@@ -80,6 +80,22 @@ def _normal_basis(t, n1, n2):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def fill_frame(tau_f, V):
+    """The kinematic frame of one fibre: rows 2k, 2k+1 two unit normals of tau_k, then x, y, z."""
+    n_tan = tau_f.shape[0]
+    n1 = np.empty(3)
+    n2 = np.empty(3)
+    for k in range(n_tan):
+        _normal_basis(tau_f[k], n1, n2)
+        for a in range(3):
+            V[2 * k, a] = n1[a]
+            V[2 * k + 1, a] = n2[a]
+    for b in range(3):
+        for a in range(3):
+            V[2 * n_tan + b, a] = 1.0 if a == b else 0.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def _positions(tau, xmp, chi, X):
     """X = chi [tau; X_mp] for one fibre."""
     n_pos = chi.shape[0]
@@ -232,16 +248,7 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
             return
     # --- kinematic directions v_c: two normals per tangent, then x, y, z
     V = V_out[f]
-    n1 = np.empty(3)
-    n2 = np.empty(3)
-    for k in range(n_tan):
-        _normal_basis(tau[f, k], n1, n2)
-        for a in range(3):
-            V[2 * k, a] = n1[a]
-            V[2 * k + 1, a] = n2[a]
-    for b in range(3):
-        for a in range(3):
-            V[2 * n_tan + b, a] = 1.0 if a == b else 0.0
+    fill_frame(tau[f], V)
     # --- Y = L^-1 (W K), with K[:, c] = chi[:, k_c] ⊗ v_c
     for j in range(n_pos):
         for a in range(3):
