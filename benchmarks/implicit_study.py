@@ -5,7 +5,7 @@ part on, sterics off), at gamma_0 = 0.05 and 1 for ``--cycles`` cycles, run
 
 * the explicit reference at ``--ref-dt`` (default 2.5e-5; long: checkpointed,
   resumable -- rerun the same command to continue), and
-* each ``--runs`` entry (link scheme : time scheme : dt),
+* each ``--runs`` entry (link scheme : time scheme : dt [: theta]),
 
 then print, per amplitude, the relative L2 difference of sigma_xy over the
 last cycle and the relative difference of the first-harmonic moduli G'_1,
@@ -33,13 +33,13 @@ from fibrenet.shear import ShearConfig, run_shear
 from fibrenet.simulation import FibreBlowUp
 
 
-def run(net, out, amplitude, dt, cycles, scheme, time_scheme="backward_euler"):
+def run(net, out, amplitude, dt, cycles, scheme, time_scheme="backward_euler", theta=0.5):
     if Path(out).exists():
         with xr.open_dataset(out) as ds:
             return ds.load()
     cfg = ShearConfig(bending_stiffness=[6.557], amplitude=amplitude, cycles=cycles, dt=dt,
                       samples_per_cycle=100, link_scheme=scheme, time_scheme=time_scheme,
-                      sterics=False)
+                      theta=theta, sterics=False)
     return run_shear(net, out, cfg, checkpoint_interval=120.0, progress_interval=120.0)
 
 
@@ -93,16 +93,20 @@ def main():
               "| s per cycle | PCG its |")
         print("|---|---|---|---|---|---|---|---|")
         for spec in args.runs:
-            links, scheme, dt = spec.split(":")
+            # link_scheme:time_scheme:dt[:theta]
+            links, scheme, dt, *rest = spec.split(":")
             dt = float(dt)
-            out = work / f"{links}_{scheme}_g{amp}_dt{dt:g}.nc"
+            theta = float(rest[0]) if rest else 0.5
+            tag = "" if theta == 0.5 else f"_theta{theta:g}"
+            out = work / f"{links}_{scheme}_g{amp}_dt{dt:g}{tag}.nc"
             try:
-                ds = run(net, out, amp, dt, args.cycles, links, scheme)
+                ds = run(net, out, amp, dt, args.cycles, links, scheme, theta)
             except FibreBlowUp as exc:
-                print(f"| {links} | {scheme} | {dt:g} | UNSTABLE: {exc} | | | | |", flush=True)
+                print(f"| {links} | {scheme}:{theta:g} | {dt:g} | UNSTABLE: {exc} | | | | |", flush=True)
                 continue
             l2, d1, d2, g1, g2 = compare(ds, ref, amp)
-            print(f"| {links} | {scheme} | {dt:g} | {l2:.2e} | {d1:.2e} | {d2:.2e} | "
+            name = scheme if theta == 0.5 else f"{scheme} theta={theta:g}"
+            print(f"| {links} | {name} | {dt:g} | {l2:.2e} | {d1:.2e} | {d2:.2e} | "
                   f"{ds.attrs.get('wall_seconds', float('nan')) / args.cycles:.1f} | "
                   f"{ds.attrs.get('mean_solver_iterations', 0):.1f} |", flush=True)
         print(f"(reference G'_1 = {g1:.4g}, G''_1 = {g2:.4g})")

@@ -35,10 +35,12 @@ shear:
   # implicit: coupled implicit cross-linkers (core.coupled), explicit: springs
   # at the start of the step (needs dt below the link relaxation time ~1e-4)
   link_scheme: implicit
-  # crank_nicolson at dt = 1e-3: 0.30% (gamma_0 = 1) and 0.006% (0.05) relative
-  # L2 from the converged reference; backward_euler 1.6% at gamma_0 = 1
-  # (BENCHMARKS.md s.3)
+  # theta-method (time_scheme crank_nicolson with theta): at dt = 1e-3,
+  # theta = 0.6 is 0.35% (gamma_0 = 1) from the converged reference in sigma_xy,
+  # 0.2% in G''_1; theta = 0.5 (Crank-Nicolson proper, 0.30%) is only marginally
+  # stable and crumples the fibres of Brownian-built networks (BENCHMARKS.md s.3)
   time_scheme: crank_nicolson
+  theta: 0.6
   mobility: sbt                # sbt (local drag + finite part) or local
   # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
   # 300-fibre network the steric stress dominates (|sigma_xy| up to 4.4e3 vs

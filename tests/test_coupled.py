@@ -151,3 +151,33 @@ def test_bad_scheme_names():
     with pytest.raises(ValueError, match="link_scheme"):
         fibrenet.Simulation(X2, radius=0.008, bending_stiffness=1.0, dt=1e-3, links=LINK,
                             box=1.5, link_scheme="magic")
+
+
+def test_theta_0p6_is_stable_on_a_brownian_built_network(tmp_path):
+    """Rough (thermal) fibre shapes + prestressed links, gamma_0 = 1, dt = 1e-3.
+
+    A 40-fibre network from ``fibrenet generate`` (paper parameters, box 1.1)
+    sheared with implicit links: Crank-Nicolson proper (theta = 0.5) is only
+    marginally stable for the stiff bending modes and the fibres crumple
+    (measured: minimum end-to-end distance 0.016 within 400 steps; on the
+    300-fibre network from t ~ 0.12, also at dt = 5e-4); theta = 0.6 damps
+    them (|R_inf| = 2/3 per step) and the fibres stay nearly straight.
+    """
+    from fibrenet.flow import OscillatoryShear
+    from fibrenet.generate import GenerateConfig, generate_network
+    from fibrenet.simulation import Mobility, Simulation
+
+    cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
+    net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
+    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
+             "rest_lengths": net.rest_lengths}
+    sim = Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=1e-3,
+                     flow=OscillatoryShear(1.0, 1.0), mobility=Mobility(finite_part=True),
+                     volume=cfg.box ** 3, links=links, crosslink_stiffness=800.0, box=cfg.box,
+                     link_scheme="implicit", time_scheme="crank_nicolson", theta=0.6)
+    worst = 1.0
+    for _ in range(400):
+        sim.step()
+        X = sim.positions
+        worst = min(worst, float(np.linalg.norm(X[:, -1] - X[:, 0], axis=1).min()))
+    assert worst > 0.9

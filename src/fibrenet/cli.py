@@ -24,7 +24,7 @@ def _shear(args) -> int:
         samples_per_cycle=args.samples_per_cycle, crosslink_stiffness=args.crosslink_stiffness,
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
-        link_scheme=args.link_scheme, time_scheme=args.time_scheme)
+        link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -146,6 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson"],
                    default="backward_euler", help="first- or second-order time stepping")
+    s.add_argument("--theta", type=float, default=0.5,
+                   help="implicitness of crank_nicolson, in [0.5, 1) (0.6 damps stiff modes)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints")

@@ -70,6 +70,11 @@ class ShearConfig:
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson"}
         First- or second-order time stepping (see ``Simulation``).
+    theta : float
+        Implicitness of the ``crank_nicolson`` (theta-method) step, in
+        [0.5, 1): 0.5 is Crank-Nicolson proper (second order, not L-stable:
+        measured unstable on Brownian-built networks), 0.6 damps the stiff
+        bending modes (see BENCHMARKS.md section 3).
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -88,6 +93,7 @@ class ShearConfig:
     steric_delta: float | None = None
     link_scheme: str = "explicit"
     time_scheme: str = "backward_euler"
+    theta: float = 0.5
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -114,6 +120,8 @@ class ShearConfig:
         if self.time_scheme not in ("backward_euler", "crank_nicolson"):
             raise ValueError(f"time_scheme must be backward_euler or crank_nicolson, "
                              f"got {self.time_scheme!r}")
+        if not (isinstance(self.theta, (int, float)) and 0.5 <= self.theta < 1.0):
+            raise ValueError(f"theta must be in [0.5, 1), got {self.theta!r}")
         if self.link_scheme not in ("explicit", "implicit"):
             raise ValueError(f"link_scheme must be explicit or implicit, got {self.link_scheme!r}")
         if not (math.isfinite(self.steric_eps0) and self.steric_eps0 >= 0):
@@ -233,6 +241,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                      n_uniform=net.n_uniform, links=links,
                      crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
                      link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
+                     theta=cfg.theta,
                      external_force=sterics,
                      external_mechanisms=("steric",))
     min_distance = [np.inf]
@@ -355,6 +364,7 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
         "min_steric_distance": float(min_distance) if np.isfinite(min_distance) else -1.0,
         "clamped_mobility_eigenvalues": sim.clamped_total,
         "link_scheme": cfg.link_scheme, "time_scheme": cfg.time_scheme,
+        "theta": cfg.theta,
         "mean_solver_iterations": sim.mean_solver_iterations,
         "Conventions": "CF-1.8",
     })

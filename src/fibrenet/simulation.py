@@ -181,6 +181,14 @@ class Simulation:
         extrapolated midpoint ``3/2 X^n - 1/2 X^{n-1}``, bending and implicit
         links at ``(X^n + X^{n+1})/2`` (implicit links linearised about the
         extrapolated midpoint, at the midpoint strain).
+    theta : float
+        Implicitness of ``crank_nicolson`` in [0.5, 1) (a theta-method: the
+        assembly configuration is extrapolated to ``t_n + theta dt``).  0.5 is
+        Crank-Nicolson proper, second order but only marginally stable for
+        the stiff bending modes: measured to crumple the rough fibres of a
+        Brownian-built network at gamma_0 = 1 (dt = 1e-3 and 5e-4).  0.6
+        damps them (``|R_inf| = 2/3``) at a first-order error about 5x
+        smaller than backward Euler's (BENCHMARKS.md section 3).
     """
 
     def __init__(self, positions, *, radius: float, bending_stiffness, dt: float,
@@ -191,7 +199,7 @@ class Simulation:
                  links=None, crosslink_stiffness: float = 0.0, box: float | None = None,
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
-                 time_scheme: str = "backward_euler"):
+                 time_scheme: str = "backward_euler", theta: float = 0.5):
         X = np.asarray(positions, dtype=float)
         if X.ndim != 3 or X.shape[2] != 3:
             raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
@@ -243,7 +251,11 @@ class Simulation:
         if time_scheme not in ("backward_euler", "crank_nicolson"):
             raise ValueError(f"time_scheme must be 'backward_euler' or 'crank_nicolson', "
                              f"got {time_scheme!r}")
+        if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating)) \
+                or not 0.5 <= theta < 1.0:
+            raise ValueError(f"theta must be in [0.5, 1), got {theta!r}")
         self.time_scheme = time_scheme
+        self.theta = float(theta)
         self._tau_prev = None
         self._xmp_prev = None
         self._setup_links(links, crosslink_stiffness, box, link_scheme, solver_rtol,
@@ -387,21 +399,22 @@ class Simulation:
         # midpoint 3/2 X^n - 1/2 X^{n-1} (Crank-Nicolson; the first step has
         # no history and is taken with the midpoint at X^n)
         theta = 1.0
+        t_frac = 0.0          # assembly time t_n + t_frac dt
         tau_a, xmp_a = self.tau, self.xmp
         if self.time_scheme == "crank_nicolson":
-            theta = 0.5
+            theta = t_frac = self.theta
             if self._tau_prev is not None:
-                tau_a = 1.5 * self.tau - 0.5 * self._tau_prev
+                tau_a = (1.0 + theta) * self.tau - theta * self._tau_prev
                 tau_a /= np.linalg.norm(tau_a, axis=2, keepdims=True)
-                xmp_a = 1.5 * self.xmp - 0.5 * self._xmp_prev
-        g_a = self.flow.strain(t0 + (1.0 - theta) * self.dt)
+                xmp_a = (1.0 + theta) * self.xmp - theta * self._xmp_prev
+        g_a = self.flow.strain(t0 + t_frac * self.dt)
         n_other = len(self.mechanisms) - 2
         other = np.zeros((self.n_groups, n_other, 3, 3))
         X_a = None
         forces = self._zero_force
         if self.external_force is not None:
             X_a = positions_from_state(tau_a, xmp_a, d.chi)
-            out = self.external_force(X_a, t0 + (1.0 - theta) * self.dt)
+            out = self.external_force(X_a, t0 + t_frac * self.dt)
             if isinstance(out, tuple):
                 forces, ext_stress = out
                 other[:, self._n_link_mech:] = np.asarray(ext_stress).reshape(

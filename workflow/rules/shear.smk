@@ -16,6 +16,7 @@ rule shear:
         sterics="--sterics" if config["shear"].get("sterics", True) else "--no-sterics",
         scheme=config["shear"].get("link_scheme", "implicit"),
         time_scheme=config["shear"].get("time_scheme", "backward_euler"),
+        theta=config["shear"].get("theta", 0.5),
     log:
         f"{LOGS}/runs/{{variant}}/gamma{{amplitude}}/{{direction}}/seed{{seed}}.log",
     benchmark:
@@ -31,5 +32,5 @@ rule shear:
         "--cycles {params.cycles} --dt {params.dt} "
         "--samples-per-cycle {params.samples} --crosslink-stiffness {params.kc} "
         "--mobility {params.mobility} {params.sterics} --link-scheme {params.scheme} "
-        "--time-scheme {params.time_scheme} "
+        "--time-scheme {params.time_scheme} --theta {params.theta} "
         "--variant {wildcards.variant} > {log} 2>&1"
