@@ -164,6 +164,8 @@ def test_interrupted_run_resumes_to_the_same_dataset(tmp_path):
 @pytest.mark.parametrize("args, field", [
     (["--amplitude", "0"], "amplitude"), (["--amplitude", "0.1", "--dt", "-1"], "dt"),
     (["--amplitude", "0.1", "--direction", "w"], "direction"),
+    (["--amplitude", "0.1", "--time-scheme", "crank_nicolson", "--theta", "0.4"], "theta"),
+    (["--amplitude", "0.1", "--theta", "1.0"], "theta"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
