@@ -402,3 +402,21 @@ def test_one_link_paper_rates_links_every_in_window_pair_and_is_reproducible():
     assert runs[0][1] == 1
     assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][2] == runs[1][2]
     assert runs[0][2] != runs[2][2]
+
+
+def test_update_sites_matches_a_full_search_along_a_random_walk():
+    """The Verlet-listed candidates equal a fresh k-d tree search at every step."""
+    rng = np.random.default_rng(8)
+    X = rng.uniform(0, BOX, size=(60, 3, 3))
+    kin = LinkerKinetics(X, BOX, **PAPER, kT=KT, K_c=KC, ell=ELL, seed=1)
+    rebuilt = 0
+    for _ in range(60):
+        X = X + 0.001 * rng.standard_normal(X.shape)       # some sites cross the box
+        before = kin._verlet_sites
+        kin.update_sites(X)
+        rebuilt += kin._verlet_sites is not before
+        fresh = LinkerKinetics(X, BOX, **PAPER, kT=KT, K_c=KC, ell=ELL, seed=1)
+        assert np.array_equal(kin.candidate_pairs, fresh.candidate_pairs)
+        np.testing.assert_array_equal(kin.candidate_weights, fresh.candidate_weights)
+    assert 0 < rebuilt < 60          # the skin is exercised both ways
+    assert len(kin.candidate_pairs) > 0

@@ -260,9 +260,10 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         bf.step(forces)
         step += 1
         Xn = bf.positions
-        kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
         if step % cfg.rebuild_every == 0:
-            kin._find_candidates()
+            kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
+        else:
+            kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
         kin.advance(cfg.dt)
         links = kin.links()
         if len(links[0]):

@@ -206,30 +206,48 @@ class LinkerKinetics:
             _nonneg(v, name)        # validate all before changing any
         self._set_rates(*new)
 
+    #: Verlet skin of the candidate search, in units of the search radius
+    SKIN_FRACTION = 0.5
+
     def _find_candidates(self):
-        """Site pairs on different fibres inside the binding window (zero strain)."""
+        """Site pairs on different fibres inside the binding window (zero strain).
+
+        A full periodic k-d tree search out to ``r_max + skin`` builds a
+        Verlet list; :meth:`update_sites` then only re-measures the listed
+        pairs until some site has moved by more than ``skin / 2`` (exact: a
+        pair now within ``r_max`` was within ``r_max + skin`` at the build).
+        """
         sites, box = self._sites, self.box
         r_max = self.ell + self.window
+        skin = min(self.SKIN_FRACTION * r_max, 0.5 * box - r_max - 1e-12 * box)
+        skin = max(skin, 0.0)
         ns = sites.shape[0]
         if ns >= 2:
             wrapped = np.mod(sites, box)
             wrapped[wrapped >= box] = 0.0      # np.mod can round up to box itself
             # pad the tree radius so round-off there cannot drop a pair that
-            # the exact minimum-image test below accepts
+            # the exact minimum-image test accepts
             pairs = cKDTree(wrapped, boxsize=box).query_pairs(
-                r_max * (1 + 1e-9) + 1e-12 * box, output_type="ndarray")
+                (r_max + skin) * (1 + 1e-9) + 1e-12 * box, output_type="ndarray")
         else:
             pairs = np.zeros((0, 2), dtype=np.int64)
         pairs = np.sort(pairs.astype(np.int64).reshape(-1, 2), axis=1)
         pairs = pairs[self._site_fibre[pairs[:, 0]] != self._site_fibre[pairs[:, 1]]]
-        dr, _ = minimum_image(sites[pairs[:, 0]] - sites[pairs[:, 1]], box, 0.0)
+        # a fixed order (by site indices) so event selection is independent of the tree
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        self._verlet_pairs = pairs[order]
+        self._verlet_sites = sites.copy()
+        self._verlet_skin = skin
+        self._measure_candidates()
+
+    def _measure_candidates(self):
+        """Candidates and Boltzmann weights from the Verlet list at the current sites."""
+        pairs = self._verlet_pairs
+        dr, _ = minimum_image(self._sites[pairs[:, 0]] - self._sites[pairs[:, 1]], self.box, 0.0)
         r = np.linalg.norm(dr.reshape(-1, 3), axis=1)
         dev = r - self.ell
         keep = np.abs(dev) <= self.window
         pairs, dev = pairs[keep], dev[keep]
-        # a fixed order (by site indices) so event selection is independent of the tree
-        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-        pairs, dev = pairs[order], dev[order]
         if self.kT > 0:
             w = np.exp(-self.K_c * dev ** 2 / (2.0 * self.kT))
         else:
@@ -240,6 +258,26 @@ class LinkerKinetics:
         self._src = np.concatenate([pairs[:, 0], pairs[:, 1]])
         self._dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
         self._w2 = np.concatenate([w, w])
+
+    def update_sites(self, site_positions) -> None:
+        """Move the binding sites (moving fibres) and refresh the candidate pairs.
+
+        Exact: the result is the same as a full search at the new positions.
+        Existing links are kept whatever their length.
+
+        Parameters
+        ----------
+        site_positions : array_like, shape (n_fibres, N_u, 3) or (n_sites, 3)
+        """
+        X = np.ascontiguousarray(site_positions, dtype=np.float64).reshape(-1, 3)
+        if X.shape[0] != self.n_sites:
+            raise ValueError(f"site_positions: expected {self.n_sites} sites, got {X.shape[0]}")
+        self._sites = X
+        moved = np.max(np.abs(X - self._verlet_sites)) * math.sqrt(3.0) if len(X) else 0.0
+        if 2.0 * moved > self._verlet_skin:
+            self._find_candidates()
+        else:
+            self._measure_candidates()
 
     # -- state -------------------------------------------------------------
 
