@@ -420,3 +420,33 @@ def test_update_sites_matches_a_full_search_along_a_random_walk():
         np.testing.assert_array_equal(kin.candidate_weights, fresh.candidate_weights)
     assert 0 < rebuilt < 60          # the skin is exercised both ways
     assert len(kin.candidate_pairs) > 0
+
+
+def test_one_link_per_pair_links_each_in_window_pair_independently():
+    """Three mutually in-window sites: each pair linked with odds c = 2 x k_on_s w / k_off_s,
+    independently (a site may hold several links, one per partner)."""
+    from fibrenet.kinetics import OneLinkPerPairKinetics
+    k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
+    x = k_on / k_off
+    a = np.array([0.5, 0.5, 0.5])
+    X = np.stack([a, a + [ELL + 0.01, 0, 0], a + [0.0, ELL - 0.005, 0.0]])[:, None, :]
+    kin = OneLinkPerPairKinetics(X, BOX, k_on, k_off, k_on_s, k_off_s, KT, KC, ELL, seed=5)
+    c = 2 * x * k_on_s * kin.candidate_weights / k_off_s
+    expect = c / (1 + c)
+    kin.advance(20.0)
+    pairs = [tuple(p) for p in kin.candidate_pairs]
+    n_batches, per_batch = 20, 500
+    batch = np.zeros((n_batches, 3))
+    both = 0
+    for b in range(n_batches):
+        for _ in range(per_batch):                 # samples 0.2 apart (relaxation ~0.1)
+            kin.advance(0.2)
+            fib = kin.links()[0]
+            for row in fib:
+                batch[b, pairs.index(tuple(sorted(row)))] += 1
+            both += len(fib) >= 2
+    batch /= per_batch
+    m, se = batch.mean(axis=0), batch.std(axis=0, ddof=1) / np.sqrt(n_batches)
+    assert np.all(np.abs(m - expect) < 4 * se)
+    assert np.all(se < 0.02)
+    assert both > 0                                 # a site held two links at once

@@ -215,7 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--brownian-mobility", choices=["tangent_local", "slender_body"],
                    default="tangent_local",
                    help="mobility of the Brownian step (tangent_local: exact equilibrium)")
-    g.add_argument("--site-model", choices=["one_link_per_site", "exclusive"],
+    g.add_argument("--site-model",
+                   choices=["one_link_per_site", "one_link_per_pair", "exclusive"],
                    default="one_link_per_site",
                    help="linker occupancy per binding site (see fibrenet.kinetics)")
     g.add_argument("--unvalidated-brownian", action="store_true",

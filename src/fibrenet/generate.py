@@ -59,10 +59,11 @@ import numpy as np
 from .brownian import BrownianFibres
 from .core.chebyshev import discretisation
 from .core.links import _link_forces
-from .kinetics import LinkerKinetics, OneLinkPerSiteKinetics
+from .kinetics import LinkerKinetics, OneLinkPerPairKinetics, OneLinkPerSiteKinetics
 
 #: linker site models (see fibrenet.kinetics)
-SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics, "exclusive": LinkerKinetics}
+SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
+               "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics}
 from .network import Network
 from .percolation import percolation
 from .simulation import Mobility, straight_fibres
