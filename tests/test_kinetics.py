@@ -450,3 +450,36 @@ def test_one_link_per_pair_links_each_in_window_pair_independently():
     assert np.all(np.abs(m - expect) < 4 * se)
     assert np.all(se < 0.02)
     assert both > 0                                 # a site held two links at once
+
+
+def test_one_link_per_pair_with_a_cap_of_one_is_the_one_link_per_site_matching():
+    """max_links_per_site = 1 restricts the configurations to matchings:
+    P(site s linked) = sum_{pairs at s} c / (1 + sum_pairs c) on three sites."""
+    from fibrenet.kinetics import OneLinkPerPairKinetics
+    k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
+    x = k_on / k_off
+    a = np.array([0.5, 0.5, 0.5])
+    X = np.stack([a, a + [ELL + 0.01, 0, 0], a + [0.0, ELL - 0.005, 0.0]])[:, None, :]
+    kin = OneLinkPerPairKinetics(X, BOX, k_on, k_off, k_on_s, k_off_s, KT, KC, ELL, seed=6,
+                                 max_links_per_site=1)
+    c = {tuple(p): 2 * x * k_on_s * w / k_off_s
+         for p, w in zip(kin.candidate_pairs, kin.candidate_weights)}
+    Z = 1.0 + sum(c.values())
+    expect = np.array([sum(v for p, v in c.items() if s in p) for s in range(3)]) / Z
+    kin.advance(20.0)
+    n_batches, per_batch = 20, 500
+    batch = np.zeros((n_batches, 3))
+    for b in range(n_batches):
+        for _ in range(per_batch):
+            kin.advance(0.2)
+            fib = kin.links()[0]
+            assert len(fib) <= 1
+            for row in fib:
+                batch[b, row] += 1
+    batch /= per_batch
+    m, se = batch.mean(axis=0), batch.std(axis=0, ddof=1) / np.sqrt(n_batches)
+    assert np.all(np.abs(m - expect) < 4 * se)
+    assert np.all(se < 0.02)
+    with pytest.raises(ValueError, match="max_links_per_site"):
+        OneLinkPerPairKinetics(X, BOX, k_on, k_off, k_on_s, k_off_s, KT, KC, ELL,
+                               max_links_per_site=0)

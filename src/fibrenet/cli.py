@@ -103,7 +103,7 @@ def _generate(args) -> int:
         crosslink_stiffness=args.crosslink_stiffness, rest_length=args.rest_length, dt=args.dt,
         t_min=args.t_min, t_max=args.t_max, window=args.window, tolerance=args.tolerance,
         finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility,
-        site_model=args.site_model)
+        site_model=args.site_model, max_links_per_site=args.max_links_per_site)
     generate_network(cfg, args.seed, out=args.out,
                      provenance_attrs=provenance(config=vars(args) | {"func": None},
                                                  seed=args.seed))
@@ -219,6 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
                    choices=["one_link_per_site", "one_link_per_pair", "exclusive"],
                    default="one_link_per_site",
                    help="linker occupancy per binding site (see fibrenet.kinetics)")
+    g.add_argument("--max-links-per-site", type=int, default=0,
+                   help="with one_link_per_pair: cap on links per site (0: unlimited)")
     g.add_argument("--unvalidated-brownian", action="store_true",
                    help="allow --brownian-mobility slender_body (measured biased)")
     g.set_defaults(func=_generate)

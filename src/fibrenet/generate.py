@@ -102,6 +102,8 @@ class GenerateConfig:
     delta: float = 0.1
     mobility_model: str = "tangent_local"
     site_model: str = "one_link_per_site"
+    #: with site_model one_link_per_pair: cap on links per site (0: unlimited)
+    max_links_per_site: int = 0
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -114,7 +116,7 @@ class GenerateConfig:
             setattr(self, name, float(v))
 
         for name, low in (("n_fibres", 1), ("n_tangent", 4), ("n_uniform", 2),
-                          ("rebuild_every", 1)):
+                          ("rebuild_every", 1), ("max_links_per_site", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
@@ -238,9 +240,12 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                         length=cfg.length, seed=s_noise, n_uniform=cfg.n_uniform,
                         mobility_model=cfg.mobility_model)
     Ru = disc.R_uniform
+    extra = {}
+    if cfg.site_model == "one_link_per_pair":
+        extra["max_links_per_site"] = cfg.max_links_per_site or None
     kin = SITE_MODELS[cfg.site_model](np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s,
-                                      cfg.k_off_s,
-                         cfg.kT, cfg.crosslink_stiffness, cfg.rest_length, seed=s_kin)
+                                      cfg.k_off_s, cfg.kT, cfg.crosslink_stiffness,
+                                      cfg.rest_length, seed=s_kin, **extra)
     groups = np.zeros(nf, dtype=np.int64)
     stress = np.zeros((1, 3, 3))
     links = kin.links()
@@ -304,6 +309,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "k_on": cfg.k_on, "k_off": cfg.k_off, "k_on_s": cfg.k_on_s, "k_off_s": cfg.k_off_s,
         "crosslink_stiffness": cfg.crosslink_stiffness, "construction_dt": cfg.dt,
         "brownian_mobility_model": cfg.mobility_model, "linker_site_model": cfg.site_model,
+        "max_links_per_site": int(cfg.max_links_per_site),
         "percolates_xyz": int(bool(hist["wraps_x"][-1] and hist["wraps_y"][-1]
                                    and hist["wraps_z"][-1])) if hist["time"] else 0,
     })

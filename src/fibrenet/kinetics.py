@@ -627,7 +627,8 @@ class OneLinkPerSiteKinetics(LinkerKinetics):
 # ---------------------------------------------------------------------------
 @njit(cache=True)
 def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, pair_b, w,
-                                 k_on, k_off, k_on_s, k_off_s, t_start, t_end, u):
+                                 k_on, k_off, k_on_s, k_off_s, t_start, t_end, u,
+                                 max_per_site):
     """Direct-method events; a candidate pair (a, b), a < b, holds at most one link.
 
     ``link_a/link_b[:n_links]`` is the link list (a < b); returns
@@ -637,6 +638,10 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
     ns = n_single.shape[0]
     n_pairs = pair_a.shape[0]
     n_links = n_links_in
+    ends = np.zeros(ns, dtype=np.int64)               # link ends per site
+    for k in range(n_links):
+        ends[link_a[k]] += 1
+        ends[link_b[k]] += 1
     # which candidate pairs are linked, and each link's candidate index (-1: none)
     linked = np.zeros(n_pairs, dtype=np.bool_)
     link_cand = np.full(link_a.shape[0], -1, dtype=np.int64)
@@ -658,7 +663,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
     while i + _U_PER_EVENT <= n_u:
         a_bind = 0.0
         for p in range(n_pairs):
-            if not linked[p]:
+            if not linked[p] and ends[pair_a[p]] < max_per_site \
+                    and ends[pair_b[p]] < max_per_site:
                 a_bind += w[p] * (n_single[pair_a[p]] + n_single[pair_b[p]])
         a_bind *= k_on_s
         if n_links >= cap:
@@ -696,7 +702,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
             acc = 0.0
             pick, from_a = -1, True
             for p in range(n_pairs):
-                if not linked[p]:
+                if not linked[p] and ends[pair_a[p]] < max_per_site \
+                        and ends[pair_b[p]] < max_per_site:
                     wa = w[p] * n_single[pair_a[p]]
                     wb = w[p] * n_single[pair_b[p]]
                     if wa + wb > 0.0:
@@ -712,6 +719,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
             link_b[n_links] = pair_b[pick]
             link_cand[n_links] = pick
             linked[pick] = True
+            ends[pair_a[pick]] += 1
+            ends[pair_b[pick]] += 1
             n_links += 1
         else:
             k = min(int(v * n_links), n_links - 1)
@@ -720,6 +729,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
             total_single += 1
             if link_cand[k] >= 0:
                 linked[link_cand[k]] = False
+            ends[link_a[k]] -= 1
+            ends[link_b[k]] -= 1
             n_links -= 1
             link_a[k] = link_a[n_links]               # swap-remove
             link_b[k] = link_b[n_links]
@@ -731,7 +742,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
 
 class OneLinkPerPairKinetics(LinkerKinetics):
     """Dangling linkers as in :class:`OneLinkPerSiteKinetics`, but a site may hold
-    any number of links, at most one per partner site (an option for studying
+    several links (at most ``max_links_per_site``, default unlimited), at most
+    one per partner site (an option for studying
     connectivity: with N_u = 3 the one-link-per-site model gives ~1.5 links
     per fibre and a floppy network, see BENCHMARKS.md section 4).
 
@@ -742,8 +754,14 @@ class OneLinkPerPairKinetics(LinkerKinetics):
     pair independently linked with odds ``2 x k_on_s w / k_off_s``.
     """
 
-    def __init__(self, *args, max_links=None, **kwargs):
+    def __init__(self, *args, max_links=None, max_links_per_site=None, **kwargs):
         super().__init__(*args, **kwargs)
+        if max_links_per_site is not None and (isinstance(max_links_per_site, bool) or
+                                               int(max_links_per_site) < 1):
+            raise ValueError(f"max_links_per_site must be an integer >= 1 or None, got "
+                             f"{max_links_per_site!r}")
+        #: cap on link ends per site (None: one per partner only)
+        self.max_links_per_site = max_links_per_site
         ns = self.n_sites
         self.n_single = np.zeros(ns, dtype=np.int64)
         cap = int(max_links) if max_links is not None else max(64, 16 * ns)
@@ -783,7 +801,8 @@ class OneLinkPerPairKinetics(LinkerKinetics):
             t, n, done, self._n_links = _gillespie_one_link_per_pair(
                 self.n_single, self._link_a, self._link_b, self._n_links, pa, pb,
                 np.ascontiguousarray(self.candidate_weights), self.k_on, self.k_off,
-                self.k_on_s, self.k_off_s, t, dt, u)
+                self.k_on_s, self.k_off_s, t, dt, u,
+                2 ** 62 if self.max_links_per_site is None else int(self.max_links_per_site))
             fired += n
             if done:
                 break
