@@ -12,6 +12,10 @@ network:
   n_fibres: 300         # double network: labels 0 and 1, 150 each
   box: 1.5              # periodic cube side L_d
   n_tangent: 12         # N, tangent Chebyshev points (positions N + 1)
+  # linker occupancy (fibrenet.kinetics; BENCHMARKS.md s.4): one link per site
+  # pair, at most 3 per site (one per site gives a floppy network at N_u = 3)
+  site_model: one_link_per_pair
+  max_links_per_site: 3
 
 # Bending stiffness EI per subnetwork label [label 0, label 1];
 # EI = 2 eps / chi (MODEL.md s.1): l_p 10 -> 6.557, 5 -> 3.279, 2 -> 1.311.
@@ -27,20 +31,21 @@ directions: [x, y, z]     # flow direction
 
 shear:
   cycles: 20
-  # Time step (paper: 1e-5; ours: the largest dt shown converged to < 1% in
-  # sigma_xy and G'_1, G''_1 at both amplitudes, BENCHMARKS.md s.3).
-  dt: 1.0e-3
+  # Time step (paper: 1e-5). With backward Euler (below), 5e-4 is the first-order
+  # estimate for < 1% at gamma_0 = 1 (1.6% measured at 1e-3); not yet measured.
+  dt: 5.0e-4
   samples_per_cycle: 100
   crosslink_stiffness: 800.0   # K_c
   # implicit: coupled implicit cross-linkers (core.coupled), explicit: springs
   # at the start of the step (needs dt below the link relaxation time ~1e-4)
   link_scheme: implicit
-  # theta-method (time_scheme crank_nicolson with theta): at dt = 1e-3,
-  # theta = 0.6 is 0.35% (gamma_0 = 1) from the converged reference in sigma_xy,
-  # 0.2% in G''_1; theta = 0.5 (Crank-Nicolson proper, 0.30%) is only marginally
-  # stable and crumples the fibres of Brownian-built networks (BENCHMARKS.md s.3)
-  time_scheme: crank_nicolson
-  theta: 0.6
+  # backward Euler: the only scheme found stable on the default generated
+  # networks (one link per site pair, <= 3 per site), whose fibres buckle at
+  # gamma_0 = 1; the theta-method crumples them (theta 0.6 .. 0.9). At dt = 1e-3
+  # BE is 1.6% (gamma_0 = 1) from the converged reference on the study network;
+  # dt = 5e-4 is expected (first order) near 0.8%, not yet measured
+  # (BENCHMARKS.md s.3).
+  time_scheme: backward_euler
   mobility: sbt                # sbt (local drag + finite part) or local
   # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
   # 300-fibre network the steric stress dominates (|sigma_xy| up to 4.4e3 vs

@@ -156,8 +156,8 @@ def test_bad_scheme_names():
 def test_theta_0p6_is_stable_on_a_brownian_built_network(tmp_path):
     """Rough (thermal) fibre shapes + prestressed links, gamma_0 = 1, dt = 1e-3.
 
-    A 40-fibre network from ``fibrenet generate`` (paper parameters, box 1.1)
-    sheared with implicit links: Crank-Nicolson proper (theta = 0.5) is only
+    A 40-fibre network from ``fibrenet generate`` (paper parameters, box 1.1,
+    one link per site) sheared with implicit links: Crank-Nicolson proper (theta = 0.5) is only
     marginally stable for the stiff bending modes and the fibres crumple
     (measured: minimum end-to-end distance 0.016 within 400 steps; on the
     300-fibre network from t ~ 0.12, also at dt = 5e-4); theta = 0.6 damps
@@ -167,7 +167,8 @@ def test_theta_0p6_is_stable_on_a_brownian_built_network(tmp_path):
     from fibrenet.generate import GenerateConfig, generate_network
     from fibrenet.simulation import Mobility, Simulation
 
-    cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
+    cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0,
+                         site_model="one_link_per_site")
     net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
     links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
              "rest_lengths": net.rest_lengths}
@@ -181,3 +182,35 @@ def test_theta_0p6_is_stable_on_a_brownian_built_network(tmp_path):
         X = sim.positions
         worst = min(worst, float(np.linalg.norm(X[:, -1] - X[:, 0], axis=1).min()))
     assert worst > 0.9
+
+
+def test_implicit_backward_euler_matches_explicit_links_on_a_buckling_network(tmp_path):
+    """The default generated network (one link per site pair, <= 3 per site), gamma_0 = 1.
+
+    Its fibres buckle: the minimum end-to-end distance over t <= 0.4 is 0.795
+    with explicit links at dt = 1e-4 (the reference) and 0.794 with implicit
+    links, backward Euler, at dt = 1e-3.  (The theta-method crumples this
+    network: 0.08 at theta = 0.6, 0.54 at 0.75, 0.68 at 0.9; dt = 1e-3.)
+    """
+    from fibrenet.flow import OscillatoryShear
+    from fibrenet.generate import GenerateConfig, generate_network
+    from fibrenet.simulation import Mobility, Simulation
+
+    cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
+    net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
+    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
+             "rest_lengths": net.rest_lengths}
+    worst = {}
+    for scheme, dt in (("explicit", 1e-4), ("implicit", 1e-3)):
+        sim = Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=dt,
+                         flow=OscillatoryShear(1.0, 1.0), mobility=Mobility(finite_part=True),
+                         volume=cfg.box ** 3, links=links, crosslink_stiffness=800.0,
+                         box=cfg.box, link_scheme=scheme, time_scheme="backward_euler")
+        w = 1.0
+        for _ in range(int(round(0.4 / dt))):
+            sim.step()
+            X = sim.positions
+            w = min(w, float(np.linalg.norm(X[:, -1] - X[:, 0], axis=1).min()))
+        worst[scheme] = w
+    assert worst["explicit"] < 0.9                  # the test exercises buckling
+    assert abs(worst["implicit"] - worst["explicit"]) < 0.01

@@ -57,8 +57,9 @@ def test_short_run_writes_network_and_history(tmp_path):
 def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_path):
     """40 fibres in a 1.1 box, every other parameter the paper's (MODEL.md s.1).
 
-    Measured (one thread): steady and percolating in x, y, z at t = 0.4,
-    53 links, about 2 s of wall time.  Seeds 1 and 2 give different networks.
+    Steady and percolating in x, y, z within t = 2 and well under a minute
+    of wall time (one link per site pair, at most 3 per site).  Seeds 1 and
+    2 give different networks.
     """
     import time
 
@@ -74,9 +75,10 @@ def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_
         assert net.n_links >= net.n_fibres          # a spanning network needs >= 1 per fibre
         # double-network labels: half the fibres in each subnetwork
         assert np.bincount(net.groups).tolist() == [20, 20]
-        # at most one link end per site
+        # at most 3 link ends per site (the default cap), one link per site pair
         ends = net.link_fibres * net.n_uniform + net.link_sites
-        assert len(np.unique(ends)) == ends.size
+        assert np.bincount(ends.ravel()).max() <= 3
+        assert len(np.unique(np.sort(ends, axis=1), axis=0)) == len(ends)
         nets.append(net)
     assert nets[0].n_links != nets[1].n_links or not np.array_equal(
         nets[0].link_fibres, nets[1].link_fibres)

@@ -217,9 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="mobility of the Brownian step (tangent_local: exact equilibrium)")
     g.add_argument("--site-model",
                    choices=["one_link_per_site", "one_link_per_pair", "exclusive"],
-                   default="one_link_per_site",
+                   default="one_link_per_pair",
                    help="linker occupancy per binding site (see fibrenet.kinetics)")
-    g.add_argument("--max-links-per-site", type=int, default=0,
+    g.add_argument("--max-links-per-site", type=int, default=3,
                    help="with one_link_per_pair: cap on links per site (0: unlimited)")
     g.add_argument("--unvalidated-brownian", action="store_true",
                    help="allow --brownian-mobility slender_body (measured biased)")

@@ -101,9 +101,14 @@ class GenerateConfig:
     finite_part: bool = False
     delta: float = 0.1
     mobility_model: str = "tangent_local"
-    site_model: str = "one_link_per_site"
+    # decision (BENCHMARKS.md s.4): one link per site pair, at most 3 per site.
+    # One link per site leaves ~1.5 links per fibre and a floppy network (G'_1 = 0.5
+    # at 5% strain, I3/I1 = 0.23); caps of 2 and 3 give G'_1 = 506 and 1092, periodic
+    # and linear at 5% as in the paper; no cap runs away (bundling) and breaks
+    # the explicit links of the construction.
+    site_model: str = "one_link_per_pair"
     #: with site_model one_link_per_pair: cap on links per site (0: unlimited)
-    max_links_per_site: int = 0
+    max_links_per_site: int = 3
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""

@@ -1,8 +1,10 @@
 """Cross-linker binding kinetics on fixed fibres (MODEL.md section 5).
 
-Two site models share the candidate search and the link table:
-:class:`OneLinkPerSiteKinetics` (the construction default: any number of
-dangling, singly bound linkers per site, at most one link end per site) and
+Three site models share the candidate search and the link table:
+:class:`OneLinkPerPairKinetics` (the construction default, with at most 3
+links per site: any number of dangling, singly bound linkers per site, at
+most one link per pair of sites), :class:`OneLinkPerSiteKinetics` (at most
+one link end per site: measured to leave a floppy network at N_u = 3) and
 :class:`LinkerKinetics` (exclusive: one linker end of any kind per site),
 described next.  With the paper's rates (k_on / k_off = 500) the exclusive
 model keeps almost every site blocked by a dangling linker and a 300-fibre

@@ -52,10 +52,16 @@ def network_command(wildcards):
     """`generate` (Brownian construction) or `random-network` (test bed)."""
     net = config["network"]
     command = "random-network" if net["builder"] == "random" else "generate"
-    return (
+    args = (
         f"{command} --seed {wildcards.seed} --n-fibres {net['n_fibres']} "
         f"--box {net['box']} --n-tangent {net['n_tangent']}"
     )
+    if command == "generate":
+        args += (
+            f" --site-model {net.get('site_model', 'one_link_per_pair')}"
+            f" --max-links-per-site {net.get('max_links_per_site', 3)}"
+        )
+    return args
 
 
 def shear_ei(wildcards):
