@@ -67,8 +67,8 @@ from numba import njit, prange
 from .core._jit import FASTMATH
 from .core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
 from .core.mobility import straight_rod_mobility
-from .core.timestep import (STATUS_OK, assemble_fibres, fill_frame, positions_from_state,
-                            rotate_tangent, solve_fibre_blocks)
+from .core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
+                            positions_from_state, rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
 #: mobility of the Brownian step (see the module docstring)
@@ -206,9 +206,9 @@ def _rotate(tau_base, xmp_base, tau_frame, alpha, V, h, status, tau_out, xmp_out
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
-def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_tan, res_mp,
-                        kT, dt, modified, status, tau_out, xmp_out):
-    """One (modified) backward-Euler Brownian step with the tangent-local mobility.
+def _tangent_local_solve(tau, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_tan, res_mp,
+                         kT, dt, modified, status, alpha_out, V_out):
+    """The velocities of one (modified) backward-Euler Brownian step, tangent-local mobility.
 
     Per fibre, in the frame ``v_c`` (two unit normals per tangent, then the
     axes), solve ``(R + dt EI B_v) alpha = g`` with ``R = diag(res)`` and
@@ -216,8 +216,8 @@ def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_ta
     ``g = K^T F_ext - EI B_v tau^n + sqrt(2 kT R / dt) xi
     [+ sqrt(kT EI) (B^1/2 xi_bend) . v]``,
 
-    then rotate each tangent by ``alpha dt`` (Rodrigues) and move the
-    midpoint.  ``R`` does not depend on the configuration and is isotropic in
+    writing ``alpha`` and the frame to ``alpha_out``, ``V_out`` (:func:`_rotate`
+    then moves the fibres).  ``R`` does not depend on the configuration and is isotropic in
     each tangent's normal plane, so the Ito drift ``kT div M`` is exactly
     zero and the step needs no random finite difference.
     """
@@ -225,7 +225,7 @@ def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_ta
     na = 2 * n + 3
     n_pos = n + 1
     for f in prange(nf):
-        V = np.empty((na, 3))
+        V = V_out[f]
         fill_frame(tau[f], V)
         # generalised tangent forces y_k (3-vectors) and the midpoint force
         y = np.zeros((n_pos, 3))
@@ -262,21 +262,11 @@ def _tangent_local_step(tau, xmp, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_ta
             rhs[c] = (V[c, 0] * y[k, 0] + V[c, 1] * y[k, 1] + V[c, 2] * y[k, 2]
                       + math.sqrt(2.0 * kT * r / dt) * xi[f, c])
         if not cholesky_inplace(A, na):
-            status[f] = 1
-            for k in range(n):
-                for a in range(3):
-                    tau_out[f, k, a] = tau[f, k, a]
-            for a in range(3):
-                xmp_out[f, a] = xmp[f, a]
+            status[f] = STATUS_SOLVE_FAILED
             continue
         cholesky_solve_vec(A, rhs, na)
-        for k in range(n):
-            rotate_tangent(rhs, V, k, tau[f, k], tau[f, k], dt, tau_out[f, k])
-            nrm = math.sqrt(tau_out[f, k, 0] ** 2 + tau_out[f, k, 1] ** 2 + tau_out[f, k, 2] ** 2)
-            for a in range(3):
-                tau_out[f, k, a] /= nrm
-        for a in range(3):
-            xmp_out[f, a] = xmp[f, a] + dt * rhs[2 * n + a]
+        for c in range(na):
+            alpha_out[f, c] = rhs[c]
 
 
 # ------------------------------------------------------------------ integrator
@@ -466,12 +456,13 @@ class BrownianFibres:
         f_ext = self._zero if forces is None else np.ascontiguousarray(forces, dtype=float)
         if f_ext.shape != self._zero.shape:
             raise ValueError(f"forces must have shape {self._zero.shape}, got {f_ext.shape}")
-        _tangent_local_step(self.tau, self.xmp, self.sim.bending_stiffness, f_ext, xi, xi_bend,
-                            self.disc.chi, self._bending_tangent, self._bending_sqrt,
-                            self.resistance_tangent, self.resistance_midpoint, self.kT,
-                            self.dt, self.modified_noise, self._status,
-                            self._tau_new, self._xmp_new)
+        _tangent_local_solve(self.tau, self.sim.bending_stiffness, f_ext, xi, xi_bend,
+                             self.disc.chi, self._bending_tangent, self._bending_sqrt,
+                             self.resistance_tangent, self.resistance_midpoint, self.kT,
+                             self.dt, self.modified_noise, self._status, self._alpha, self._V)
         self._check("constrained solve failed")
+        _rotate(self.tau, self.xmp, self.tau, self._alpha, self._V, self.dt, self._status,
+                self._tau_new, self._xmp_new)
         self.tau, self._tau_new = self._tau_new, self.tau
         self.xmp, self._xmp_new = self._xmp_new, self.xmp
         self.step_count += 1

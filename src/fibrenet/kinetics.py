@@ -425,6 +425,22 @@ class LinkerKinetics:
 _U_PER_EVENT = 4
 
 
+@njit(cache=True, inline="always")
+def _pick_dangling(n_single, target):
+    """Site of the dangling linker number ``target`` (cumulative over sites)."""
+    ns = n_single.shape[0]
+    acc = 0.0
+    s = ns - 1
+    for q in range(ns):
+        acc += n_single[q]
+        if acc > target:
+            s = q
+            break
+    while n_single[s] == 0:                               # round-off guard
+        s -= 1
+    return s
+
+
 @njit(cache=True)
 def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_off_s,
                         t_start, t_end, u, accumulate, acc_single, acc_single_sq,
@@ -482,17 +498,7 @@ def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_
             n_single[s] += 1
             total_single += 1
         elif x < a_birth + a_death:                       # a singly bound linker leaves
-            target = v * total_single
-            acc = 0.0
-            s = ns - 1
-            for q in range(ns):
-                acc += n_single[q]
-                if acc > target:
-                    s = q
-                    break
-            while n_single[s] == 0:                       # round-off guard
-                s -= 1
-            n_single[s] -= 1
+            n_single[_pick_dangling(n_single, v * total_single)] -= 1
             total_single -= 1
         elif x < a_birth + a_death + a_bind:              # a free end binds a partner site
             target = v * a_bind / k_on_s
@@ -685,18 +691,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
             s = min(int(v * ns), ns - 1)
             n_single[s] += 1
             total_single += 1
-        elif x < a_birth + a_death:
-            target = v * total_single
-            acc = 0.0
-            s = ns - 1
-            for q in range(ns):
-                acc += n_single[q]
-                if acc > target:
-                    s = q
-                    break
-            while n_single[s] == 0:
-                s -= 1
-            n_single[s] -= 1
+        elif x < a_birth + a_death:                       # a singly bound linker leaves
+            n_single[_pick_dangling(n_single, v * total_single)] -= 1
             total_single -= 1
         elif x < a_birth + a_death + a_bind:
             # a dangling linker on one site of an unlinked pair binds the other site
