@@ -83,14 +83,18 @@ def test_implicit_links_thread_count_independent():
     assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
 
 
-def test_crank_nicolson_is_second_order_for_a_rotating_rod():
+@pytest.mark.parametrize("scheme, bound", [("crank_nicolson", 5e-5), ("bdf2", 1.5e-4)])
+def test_second_order_schemes_for_a_rotating_rod(scheme, bound):
+    """A stiff straight rod in oscillatory shear follows the material line
+    F p0 / |F p0|; measured errors at dt = 2e-3: CN 1.9e-5, BDF2 6.0e-5
+    (backward Euler 9.8e-4), both ratios 3.93-3.97 per halving."""
     p0 = np.array([-0.3, 1.0, 0.8]) / np.linalg.norm([-0.3, 1.0, 0.8])
 
     def err(dt):
         X = fibrenet.straight_fibres([[0.2, -0.3, 0.1]], [p0], n_tangent=12)
         sim = fibrenet.Simulation(X, radius=0.008, bending_stiffness=50.0, dt=dt,
                                   flow=fibrenet.OscillatoryShear(1.0),
-                                  time_scheme="crank_nicolson")
+                                  time_scheme=scheme)
         sim.advance(0.4)
         F = np.eye(3)
         F[0, 1] = np.sin(2 * np.pi * 0.4)
@@ -99,14 +103,14 @@ def test_crank_nicolson_is_second_order_for_a_rotating_rod():
 
     e = [err(dt) for dt in (4e-3, 2e-3, 1e-3)]
     assert 3.6 < e[0] / e[1] < 4.4 and 3.6 < e[1] / e[2] < 4.4, e
-    assert e[1] < 5e-5  # backward Euler: 1e-3 at this dt
+    assert e[1] < bound  # backward Euler: 1e-3 at this dt
 
 
-def _sheared_network_run(net, dt, t_end):
+def _sheared_network_run(net, dt, t_end, scheme="crank_nicolson"):
     sim = fibrenet.Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=dt,
                               links=net.links, crosslink_stiffness=800.0, box=net.box,
                               volume=net.box ** 3, link_scheme="implicit",
-                              time_scheme="crank_nicolson", flow=fibrenet.OscillatoryShear(1.0),
+                              time_scheme=scheme, flow=fibrenet.OscillatoryShear(1.0),
                               sample_interval=dt)
     ds = sim.advance(t_end)
     # sigma_xy per mechanism (constraint, bending, crosslink), summed over groups
@@ -114,24 +118,26 @@ def _sheared_network_run(net, dt, t_end):
         sim.positions
 
 
-def test_crank_nicolson_stress_is_second_order_on_a_sheared_network():
+@pytest.mark.parametrize("scheme", ["crank_nicolson", "bdf2"])
+def test_second_order_stress_on_a_sheared_network(scheme):
     """Regression: CN's stress was first order on cross-linked networks at large strain
     (error ratios 1.1-2.4 here).  The implicit link force missed the Lees-Edwards shift
     change of links across the gradient boundary, and was linearised about X^n with the
     PSD-clipped Hessian (an O(dt) force error for compressed links); it is now linearised
     about the extrapolated midpoint at the midpoint strain.  gamma_0 = 1, sigma_xy of every
     mechanism and the positions against CN at dt = 1.25e-4 (first samples skipped: the
-    first step has no history and is first order)."""
+    first step has no history and is first order).  BDF2 (same linearisation, about
+    the extrapolated end of the step): measured ratios 3.85-3.97, total error 9.9e-4."""
     from scipy.interpolate import CubicSpline
 
     net = random_network(20, box=0.7, n_tangent=8, seed=1, link_cutoff=0.1,
                          rest_length="initial")
     assert np.count_nonzero(net.link_shifts[:, 1]) > 0  # links across the gradient boundary
     t_end = 0.5
-    tr, sr, Xr = _sheared_network_run(net, 1.25e-4, t_end)
+    tr, sr, Xr = _sheared_network_run(net, 1.25e-4, t_end, scheme)
     err = []
     for dt in (2e-3, 1e-3):
-        t, s, X = _sheared_network_run(net, dt, t_end)
+        t, s, X = _sheared_network_run(net, dt, t_end, scheme)
         keep = t > 0.1
         ref = CubicSpline(tr, sr)(t[keep])
         scale = np.sqrt(np.mean(ref.sum(axis=1) ** 2))

@@ -143,11 +143,15 @@ def test_thread_count_does_not_change_the_numbers(tmp_path):
     assert np.array_equal(outs[0].final_positions.values, outs[1].final_positions.values)
 
 
-def test_interrupted_run_resumes_to_the_same_dataset(tmp_path):
+@pytest.mark.parametrize("links, scheme", [("explicit", "backward_euler"),
+                                           ("implicit", "bdf2")])
+def test_interrupted_run_resumes_to_the_same_dataset(tmp_path, links, scheme):
+    """Bit for bit, also for a two-step scheme with the PCG warm start (the
+    checkpoint holds the previous state and the last solution)."""
     net = _small_network(3)
     path = tmp_path / "net.nc"
     net.save(path)
-    cfg = _cfg(cycles=0.05)
+    cfg = _cfg(cycles=0.05, link_scheme=links, time_scheme=scheme)
     full = run_shear(path, tmp_path / "full.nc", cfg)
     out = tmp_path / "part.nc"
     assert run_shear(path, out, cfg, stop_after_steps=230) is None

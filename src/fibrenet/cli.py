@@ -68,13 +68,10 @@ def _analyse(args) -> int:
         analysis = analyse_collection(runs.load(), n_cycles=args.cycles)
     atomic_write_dataset(analysis, args.out)
     if args.csv:
-        import os
-        import tempfile
+        from .io import atomic_path
 
-        fd, tmp = tempfile.mkstemp(suffix=".csv.tmp", dir=os.path.dirname(os.path.abspath(args.csv)))
-        os.close(fd)
-        metrics_table(analysis).to_csv(tmp, index=False)
-        os.replace(tmp, args.csv)
+        with atomic_path(args.csv) as tmp:
+            metrics_table(analysis).to_csv(tmp, index=False)
     return 0
 
 
@@ -144,8 +141,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steric-delta", type=float, default=None)
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
-    s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson"],
-                   default="backward_euler", help="first- or second-order time stepping")
+    s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],
+                   default="backward_euler",
+                   help="first- or second-order time stepping (crank_nicolson and bdf2 are "
+                        "second order but measured unstable on Brownian-built networks; "
+                        "BENCHMARKS.md section 3d)")
     s.add_argument("--theta", type=float, default=0.5,
                    help="implicitness of crank_nicolson, in [0.5, 1) (0.6 damps stiff modes)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")

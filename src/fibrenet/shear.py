@@ -31,7 +31,7 @@ from .flow import OscillatoryShear
 from .io import atomic_savez, atomic_write_dataset
 from .network import Network
 from .provenance import provenance
-from .simulation import FibreBlowUp, Mobility, Simulation
+from .simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
 
@@ -68,7 +68,7 @@ class ShearConfig:
         ``steric_delta`` its width (default: the fibre radius).
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
-    time_scheme : {"backward_euler", "crank_nicolson"}
+    time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
         First- or second-order time stepping (see ``Simulation``).
     theta : float
         Implicitness of the ``crank_nicolson`` (theta-method) step, in
@@ -117,8 +117,8 @@ class ShearConfig:
                              f"got {self.bending_stiffness!r}")
         if not (math.isfinite(self.crosslink_stiffness) and self.crosslink_stiffness >= 0):
             raise ValueError(f"crosslink_stiffness must be >= 0, got {self.crosslink_stiffness!r}")
-        if self.time_scheme not in ("backward_euler", "crank_nicolson"):
-            raise ValueError(f"time_scheme must be backward_euler or crank_nicolson, "
+        if self.time_scheme not in TIME_SCHEMES:
+            raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
                              f"got {self.time_scheme!r}")
         if not (isinstance(self.theta, (int, float)) and 0.5 <= self.theta < 1.0):
             raise ValueError(f"theta must be in [0.5, 1), got {self.theta!r}")
@@ -258,10 +258,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     if ckpt.exists():
         with np.load(ckpt) as z:
             if str(z["run_id"]) == run_id:
-                sim.tau[:] = z["tau"]
-                sim.xmp[:] = z["xmp"]
-                sim.time = float(z["time"])
-                sim.step_count = int(z["step_count"])
+                sim.set_state({k[4:]: z[k] for k in z.files if k.startswith("sim_")})
                 times[:] = z["times"]
                 stress[:] = z["stress"]
                 min_distance[0] = float(z["min_distance"])
@@ -274,9 +271,9 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         return min(min_distance[0], sterics.min_distance if sterics else np.inf)
 
     def save_checkpoint():
-        atomic_savez(ckpt, run_id=np.array(run_id), tau=sim.tau, xmp=sim.xmp,
-                      time=np.array(sim.time), step_count=np.array(sim.step_count),
-                      times=times, stress=stress, min_distance=np.array(_min_distance()))
+        atomic_savez(ckpt, run_id=np.array(run_id),
+                     **{"sim_" + k: v for k, v in sim.get_state().items()},
+                     times=times, stress=stress, min_distance=np.array(_min_distance()))
 
     wall0 = last_ckpt = last_log = _time.perf_counter()
     start_step = sim.step_count
@@ -292,7 +289,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             raise
         if sim.step_count % steps_per_sample == 0:
             k = sim.step_count // steps_per_sample - 1
-            times[k] = t0 + 0.5 * cfg.dt
+            times[k] = t0 + sim.stress_time_offset
             stress[k] = 0.0
             stress[k][:, mech_index] = sim.stress_sample(fibre_stress, ext)
         now = _time.perf_counter()
@@ -348,7 +345,8 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
                                 {"long_name": "fibre node positions at the end, lab frame, "
                                               "unwrapped", "units": "l"}),
         },
-        coords={"time": ("time", times, {"long_name": "time (midpoint of the step)",
+        coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
+                                                      "(midpoint; end of step for bdf2)",
                                          "units": "1/f"}),
                 "group": np.arange(stress_lab.shape[1]), "mechanism": list(SHEAR_MECHANISMS),
                 "row": xyz, "col": xyz, "xyz": xyz},

@@ -32,6 +32,9 @@ __all__ = ["straight_fibres", "Simulation", "Mobility", "FibreBlowUp", "tangents
 
 log = logging.getLogger(__name__)
 
+#: time schemes of `Simulation` (see its docstring)
+TIME_SCHEMES = ("backward_euler", "crank_nicolson", "bdf2")
+
 FIBRE_MECHANISMS = ("constraint", "bending")
 
 
@@ -175,12 +178,27 @@ class Simulation:
         PCG iteration cap; exceeding it stops the run with an error.
     n_uniform : int
         Number of uniform binding sites per fibre (N_u).
-    time_scheme : {"backward_euler", "crank_nicolson"}
+    time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
         First-order backward Euler (bending and implicit links at t^{n+1}),
         or second-order Crank-Nicolson: mobility, K and explicit forces at the
         extrapolated midpoint ``3/2 X^n - 1/2 X^{n-1}``, bending and implicit
         links at ``(X^n + X^{n+1})/2`` (implicit links linearised about the
         extrapolated midpoint, at the midpoint strain).
+        ``"bdf2"``: second-order backward differentiation, L-stable like
+        backward Euler (the stiff bending modes are damped, not reflected as
+        with Crank-Nicolson): mobility, K and explicit forces at the
+        extrapolated end-of-step configuration ``2 X^n - X^{n-1}``, bending and
+        implicit links at ``X^{n+1} = X_b + (2 dt / 3) U`` with the base
+        ``X_b = (4 X^n - X^{n-1}) / 3`` (tangents: the normalised combination,
+        i.e. the great-circle extrapolation to O(dt^3)); the shear rate is the
+        BDF2 difference of the strain, so affine motion is exact.  The first
+        step (no history) is backward Euler.  Stress is reported at the end
+        of the step.  Measured: second order and 7x more accurate than
+        backward Euler at dt = 1e-3 on a smooth random network, but on a
+        Brownian-built network (tension-loaded rough fibres) a period-2
+        tangent oscillation grows on single fibres at dt >= 1e-4, like
+        Crank-Nicolson's crumpling (BENCHMARKS.md section 3d): not yet
+        usable for generated networks.
     theta : float
         Implicitness of ``crank_nicolson`` in [0.5, 1) (a theta-method: the
         assembly configuration is extrapolated to ``t_n + theta dt``).  0.5 is
@@ -248,8 +266,8 @@ class Simulation:
         self.groups = groups.astype(np.int64)
         self.n_groups = int(self.groups.max()) + 1
         self.external_force = external_force
-        if time_scheme not in ("backward_euler", "crank_nicolson"):
-            raise ValueError(f"time_scheme must be 'backward_euler' or 'crank_nicolson', "
+        if time_scheme not in TIME_SCHEMES:
+            raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
                              f"got {time_scheme!r}")
         if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating)) \
                 or not 0.5 <= theta < 1.0:
@@ -395,26 +413,51 @@ class Simulation:
         t1 = self._time0 + (self.step_count + 1) * self.dt
         g0 = self.flow.strain(t0)
         rate = (self.flow.strain(t1) - g0) / self.dt
-        # assembly configuration: X^n (backward Euler) or the extrapolated
-        # midpoint 3/2 X^n - 1/2 X^{n-1} (Crank-Nicolson; the first step has
-        # no history and is taken with the midpoint at X^n)
-        theta = 1.0
-        t_frac = 0.0          # assembly time t_n + t_frac dt
+        # Each scheme is one constrained solve "from a base state (tau_b, xmp_b)
+        # over an implicit step h": bending (and implicit links) at X_b + h U,
+        # new state = tau_b rotated and xmp_b moved by h alpha; mobility, K and
+        # explicit forces at an assembly configuration (tau_a, xmp_a) at time
+        # t_a.  Backward Euler: base = assembly = X^n, h = dt.  Theta-method:
+        # base X^n, assembly 3/2 X^n - 1/2 X^{n-1} (theta = 1/2), bending at
+        # X^n + theta dt U, rotation over dt.  BDF2: base (4 X^n - X^{n-1})/3,
+        # assembly 2 X^n - X^{n-1} at t_{n+1}, h = 2 dt/3.  Schemes with history
+        # take their first step as backward Euler (Crank-Nicolson: with the
+        # midpoint at X^n).
+        theta = 1.0           # bending at X_b + theta h U
+        h = self.dt
+        t_a = t0              # assembly time
+        t_t = t1              # time of the implicit (target) link force
         tau_a, xmp_a = self.tau, self.xmp
+        tau_b, xmp_b = self.tau, self.xmp
+        have_history = self._tau_prev is not None
         if self.time_scheme == "crank_nicolson":
-            theta = t_frac = self.theta
-            if self._tau_prev is not None:
+            theta = self.theta
+            t_a = t_t = t0 + theta * self.dt
+            if have_history:
                 tau_a = (1.0 + theta) * self.tau - theta * self._tau_prev
                 tau_a /= np.linalg.norm(tau_a, axis=2, keepdims=True)
                 xmp_a = (1.0 + theta) * self.xmp - theta * self._xmp_prev
-        g_a = self.flow.strain(t0 + t_frac * self.dt)
+        elif self.time_scheme == "bdf2" and have_history:
+            h = 2.0 * self.dt / 3.0
+            t_a = t1
+            tau_a = 2.0 * self.tau - self._tau_prev
+            tau_a /= np.linalg.norm(tau_a, axis=2, keepdims=True)
+            xmp_a = 2.0 * self.xmp - self._xmp_prev
+            tau_b = (4.0 * self.tau - self._tau_prev) / 3.0
+            tau_b /= np.linalg.norm(tau_b, axis=2, keepdims=True)
+            xmp_b = (4.0 * self.xmp - self._xmp_prev) / 3.0
+            # BDF2 difference of the strain: a material line sheared affinely
+            # stays exactly affine, as with the mean rate of backward Euler
+            g_m1 = self.flow.strain(t0 - self.dt)
+            rate = (3.0 * self.flow.strain(t1) - 4.0 * g0 + g_m1) / (2.0 * self.dt)
+        g_a = self.flow.strain(t_a)
         n_other = len(self.mechanisms) - 2
         other = np.zeros((self.n_groups, n_other, 3, 3))
         X_a = None
         forces = self._zero_force
         if self.external_force is not None:
             X_a = positions_from_state(tau_a, xmp_a, d.chi)
-            out = self.external_force(X_a, t0 + t_frac * self.dt)
+            out = self.external_force(X_a, t_a)
             if isinstance(out, tuple):
                 forces, ext_stress = out
                 other[:, self._n_link_mech:] = np.asarray(ext_stress).reshape(
@@ -431,12 +474,15 @@ class Simulation:
             X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
             link_force = np.zeros_like(self._zero_force)
             if implicit:
-                # target: the link vectors at t_n + theta dt, r(X^n, g(t_n + theta dt)) +
-                # theta dt J alpha (the strain term moves the image of links across the
-                # gradient boundary); linearised about the assembly configuration
-                # (X_a, g_a), so the PSD-clipped Hessian errs by O(dt^2) for CN
-                X_n = X_a if tau_a is self.tau else self.positions
-                g_t = self.flow.strain(t0 + theta * self.dt)
+                # target: the link vectors r(X_b, g(t_t)) + theta h J alpha (the
+                # strain term moves the image of links across the gradient
+                # boundary); linearised about the assembly configuration (X_a,
+                # g_a), so the PSD-clipped Hessian errs by O(dt^2) for CN and BDF2
+                if tau_b is tau_a and xmp_b is xmp_a:
+                    X_n = X_a
+                else:
+                    X_n = positions_from_state(tau_b, xmp_b, d.chi)
+                g_t = self.flow.strain(t_t)
                 _link_hessian_blocks(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
                                      lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
                                      self._hess)
@@ -454,19 +500,19 @@ class Simulation:
             forces = forces + link_force
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
-        assemble_fibres_at(tau_a, xmp_a, self.tau, theta, self.bending_stiffness, forces, u_extra,
-                        self.dt, rate, self.mobility.finite_part, self._inv8pimu,
+        assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
+                        h, rate, self.mobility.finite_part, self._inv8pimu,
                         d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
                         d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
                         self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
                         self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
         self._check_status(t0)
         if implicit:
-            self._coupled_solve(t0, theta * self.dt)
+            self._coupled_solve(t0, theta * h)
             link_force_impl = np.zeros_like(self._zero_force)
             dforce = np.empty((self._n_links, 3))
             implicit_link_correction(lk.fibres, lk.sites, self._hess, self._RuChi, d.R_uniform,
-                                     self._V, self._alpha, theta * self.dt, self.n_tangent,
+                                     self._V, self._alpha, theta * h, self.n_tangent,
                                      link_force_impl, dforce)
             forces = forces + link_force_impl
             link_stress = self._link_stress(r_a, f_lin + dforce)
@@ -475,8 +521,8 @@ class Simulation:
             self._check_status(t0)
         if self._n_links:
             other[:, 0] = link_stress
-        finish_fibres_at(tau_a, xmp_a, self.tau, self.xmp, theta, self.bending_stiffness, forces,
-                      u_extra, self.dt, rate, self._alpha, self._LG, self._V, d.chi, d.W,
+        finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
+                      u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
                       d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
                       self.last_forces, self.last_velocity, self._status)
         self._check_status(t0)
@@ -485,7 +531,7 @@ class Simulation:
                     & np.isfinite(self._xmp_new).all(axis=1))
             raise FibreBlowUp(self.step_count, t0, int(np.flatnonzero(bad)[0]),
                               "non-finite position")
-        if self.time_scheme == "crank_nicolson":
+        if self.time_scheme != "backward_euler":
             if self._tau_prev is None:
                 self._tau_prev, self._xmp_prev = self.tau.copy(), self.xmp.copy()
             else:
@@ -498,6 +544,48 @@ class Simulation:
             self.clamped_total += int(self._n_clamped.sum())
             self._n_clamped[:] = 0
         return self._fibre_stress / self.volume, other
+
+    @property
+    def stress_time_offset(self) -> float:
+        """Time after t_n at which the stress of the step t_n -> t_n + dt is
+        reported: the midpoint (dt/2) for backward Euler and the theta-method
+        (their shear rate is the step's mean rate), the end of the step (dt)
+        for BDF2 (its forces and rate are those of t_{n+1})."""
+        return self.dt if self.time_scheme == "bdf2" else 0.5 * self.dt
+
+    def get_state(self) -> dict:
+        """Everything the next step depends on, as arrays (for checkpoints):
+        a run resumed with `set_state` continues bit for bit."""
+        state = {"tau": self.tau.copy(), "xmp": self.xmp.copy(), "time": np.array(self.time),
+                 "step_count": np.array(self.step_count),
+                 # the PCG warm start: a different start gives a different
+                 # (within-tolerance) solution
+                 "alpha": self._alpha.copy(),
+                 "solver_iterations": np.array(self.solver_iterations),
+                 "solver_solves": np.array(self.solver_solves)}
+        if self._tau_prev is not None:
+            state["tau_prev"] = self._tau_prev.copy()
+            state["xmp_prev"] = self._xmp_prev.copy()
+        return state
+
+    def set_state(self, state) -> None:
+        """Restore a state from `get_state` (a dict or an open ``.npz``)."""
+        if state["tau"].shape != self.tau.shape:
+            raise ValueError(f"state: tangents of shape {state['tau'].shape}, this simulation "
+                             f"has {self.tau.shape}")
+        self.tau[:] = state["tau"]
+        self.xmp[:] = state["xmp"]
+        self.time = float(state["time"])
+        self.step_count = int(state["step_count"])
+        if "alpha" in state:
+            self._alpha[:] = state["alpha"]
+            self.solver_iterations = int(state["solver_iterations"])
+            self.solver_solves = int(state["solver_solves"])
+        if "tau_prev" in state:
+            self._tau_prev = np.array(state["tau_prev"])
+            self._xmp_prev = np.array(state["xmp_prev"])
+        else:
+            self._tau_prev = self._xmp_prev = None
 
     def _link_stress(self, r_a, f):
         """-(1/V) sum_l r_l f_l^T with r at the assembly configuration and f the
@@ -555,9 +643,10 @@ class Simulation:
     def advance(self, t_end: float, progress_every: float = 30.0) -> xr.Dataset:
         """Advance to time ``t_end`` and return the sampled stress.
 
-        The stress of the step from t_n to t_n + dt is reported at the
-        midpoint ``t_n + dt/2`` (the step's shear rate is the exact mean rate
-        over the step), with the strain at that time.
+        The stress of the step from t_n to t_n + dt is reported at
+        ``t_n + stress_time_offset`` (the midpoint, where the step's mean shear
+        rate applies; the end of the step for BDF2), with the strain at that
+        time.
 
         Returns
         -------
@@ -576,7 +665,7 @@ class Simulation:
             t0 = self.time
             fibre_stress, ext = self.step()
             if self.step_count % self.sample_every == 0:
-                tm = t0 + 0.5 * self.dt
+                tm = t0 + self.stress_time_offset
                 by_group = self.stress_sample(fibre_stress, ext)
                 times.append(tm)
                 strains.append(self.flow.strain(tm))
@@ -612,7 +701,8 @@ class Simulation:
                            {"long_name": "total network stress", "units": "mu f"}),
                 "stress_by_mechanism": by_mech,
             },
-            coords={"time": ("time", times, {"long_name": "time (midpoint of the step)",
+            coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
+                                                      "(midpoint; end of step for bdf2)",
                                              "units": "1/f"})},
         )
         ds.attrs.update({

@@ -73,7 +73,7 @@ properties:
       mobility: {type: string, enum: [sbt, local], default: sbt}
       sterics: {type: boolean, default: true}
       link_scheme: {type: string, enum: [explicit, implicit], default: implicit}
-      time_scheme: {type: string, enum: [backward_euler, crank_nicolson], default: backward_euler}
+      time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}
     required: [cycles, dt]
 

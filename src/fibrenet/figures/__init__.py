@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import importlib
 import os
-import tempfile
 
 import matplotlib
 
@@ -20,16 +19,12 @@ matplotlib.use("Agg")
 
 import xarray as xr  # noqa: E402
 
+from ..io import atomic_path  # noqa: E402
+
 FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajous_mechanism")
 SUFFIXES = (".png", ".pdf")
 
 __all__ = ["FIGURES", "make_figure"]
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) -> None:
@@ -59,13 +54,5 @@ def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) ->
     with xr.open_dataset(runs_path) as runs, xr.open_dataset(analysis_path) as analysis:
         runs.load()
         analysis.load()
-        fd, tmp = tempfile.mkstemp(suffix=suffix, prefix=f".fig{name}-", dir=folder)
-        os.close(fd)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give a normal file's mode
-        try:
+        with atomic_path(out_path, suffix=suffix) as tmp:
             module.plot(runs, analysis, tmp)
-            os.replace(tmp, out_path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
