@@ -18,7 +18,10 @@ def _two_fibres(n=8):
 
 def test_zero_temperature_is_the_deterministic_step():
     X = _two_fibres()
-    sim = Simulation(X, radius=0.008, bending_stiffness=1.0, dt=1e-3, mobility=LOCAL)
+    # the Brownian step keeps the tension's geometric stiffness explicit (its
+    # equilibrium is validated as is; construction runs at dt = 1e-4)
+    sim = Simulation(X, radius=0.008, bending_stiffness=1.0, dt=1e-3, mobility=LOCAL,
+                     implicit_tension=False)
     bf = BrownianFibres(X, kT=0.0, radius=0.008, bending_stiffness=1.0, dt=1e-3,
                         mobility=LOCAL, scheme="backward_euler", mobility_model="slender_body")
     for _ in range(5):

@@ -17,10 +17,11 @@ def material_line(p0, strain):
     return p / np.linalg.norm(p)
 
 
-def orientation_error(flow, p0, dt, t_end, finite_part=True):
+def orientation_error(flow, p0, dt, t_end, finite_part=True, implicit_tension=False):
     X = fibrenet.straight_fibres([[0.2, -0.3, 0.1]], [p0], n_tangent=12)
     sim = fibrenet.Simulation(X, radius=EPS, bending_stiffness=50.0, dt=dt, flow=flow,
-                              mobility=fibrenet.Mobility(finite_part=finite_part))
+                              mobility=fibrenet.Mobility(finite_part=finite_part),
+                              implicit_tension=implicit_tension)
     sim.advance(t_end)
     p_exact = material_line(p0, flow.strain(t_end))
     tau_err = np.abs(sim.tangents[0] - p_exact[None, :]).max()
@@ -43,6 +44,20 @@ def test_stiff_straight_fibre_rotates_as_material_line_first_order(flow, p0):
     assert 1.8 < ratio < 2.2, f"error ratio on halving dt: {ratio}"
     # the midpoint moves affinely (exact strain increments per step)
     assert max(m1, m2) < 1e-6
+
+
+def test_implicit_tension_is_more_accurate_and_first_order():
+    """The same rod with the tension's geometric stiffness implicit (the default; the
+    test above keeps it explicit for the textbook first-order ratio).  Measured errors
+    1.24e-5, 8.2e-6, 4.6e-6, 2.4e-6 at dt = 4e-3 .. 5e-4 (explicit: 2.2e-4 .. 2.8e-5):
+    18x smaller, the ratio approaching 2 from below (1.51, 1.78, 1.90)."""
+    p0 = np.array([-0.3, 1.0, 0.8]) / np.linalg.norm([-0.3, 1.0, 0.8])
+    flow = fibrenet.SteadyShear(2.0)
+    e = [orientation_error(flow, p0, dt, 0.4, implicit_tension=True)[0]
+         for dt in (4e-3, 1e-3, 5e-4)]
+    e_explicit = orientation_error(flow, p0, 4e-3, 0.4)[0]
+    assert e[0] < e_explicit / 10
+    assert 1.8 < e[1] / e[2] < 2.2, e
 
 
 def test_local_drag_only_material_line():

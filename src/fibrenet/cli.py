@@ -24,7 +24,8 @@ def _shear(args) -> int:
         samples_per_cycle=args.samples_per_cycle, crosslink_stiffness=args.crosslink_stiffness,
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
-        link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta)
+        link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
+        implicit_tension=not args.explicit_tension)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -146,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="first- or second-order time stepping (crank_nicolson and bdf2 are "
                         "second order but measured unstable on Brownian-built networks; "
                         "BENCHMARKS.md section 3d)")
+    s.add_argument("--explicit-tension", action="store_true",
+                   help="leave the tension's geometric stiffness explicit (older, conditionally "
+                        "stable treatment; for comparisons)")
     s.add_argument("--theta", type=float, default=0.5,
                    help="implicitness of crank_nicolson, in [0.5, 1) (0.6 damps stiff modes)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")

@@ -75,6 +75,9 @@ class ShearConfig:
         [0.5, 1): 0.5 is Crank-Nicolson proper (second order, not L-stable:
         measured unstable on Brownian-built networks), 0.6 damps the stiff
         bending modes (see BENCHMARKS.md section 3).
+    implicit_tension : bool
+        Implicit geometric stiffness of fibre tension (see ``Simulation``);
+        False only to reproduce the older, conditionally stable treatment.
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -94,6 +97,7 @@ class ShearConfig:
     link_scheme: str = "explicit"
     time_scheme: str = "backward_euler"
     theta: float = 0.5
+    implicit_tension: bool = True
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -241,7 +245,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                      n_uniform=net.n_uniform, links=links,
                      crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
                      link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
-                     theta=cfg.theta,
+                     theta=cfg.theta, implicit_tension=cfg.implicit_tension,
                      external_force=sterics,
                      external_mechanisms=("steric",))
     min_distance = [np.inf]
@@ -362,7 +366,7 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
         "min_steric_distance": float(min_distance) if np.isfinite(min_distance) else -1.0,
         "clamped_mobility_eigenvalues": sim.clamped_total,
         "link_scheme": cfg.link_scheme, "time_scheme": cfg.time_scheme,
-        "theta": cfg.theta,
+        "theta": cfg.theta, "implicit_tension": int(cfg.implicit_tension),
         "mean_solver_iterations": sim.mean_solver_iterations,
         "Conventions": "CF-1.8",
     })

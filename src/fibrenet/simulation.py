@@ -24,7 +24,8 @@ from .core.mobility import local_drag_coefficient
 from .core.coupled import build_preconditioner, implicit_link_correction, pcg
 from .core.links import (_link_forces, _link_hessian_blocks, _linearised_link_forces,
                          as_links, validate_link_arrays)
-from .core.timestep import (STATUS_NONFINITE, STATUS_OK, assemble_fibres_at,
+from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
+                            assemble_fibres_at,
                             finish_fibres_at, positions_from_state, solve_fibre_blocks)
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 
@@ -199,6 +200,12 @@ class Simulation:
         tangent oscillation grows on single fibres at dt >= 1e-4, like
         Crank-Nicolson's crumpling (BENCHMARKS.md section 3d): not yet
         usable for generated networks.
+    implicit_tension : bool
+        Treat the geometric stiffness of fibre tension implicitly
+        (`fibrenet.core.timestep.add_tension_stiffness`; default).  Without
+        it a fibre pulled with tension T is stable only for dt T below about
+        0.05 (backward Euler), which stretched networks at large strain
+        exceed.
     theta : float
         Implicitness of ``crank_nicolson`` in [0.5, 1) (a theta-method: the
         assembly configuration is extrapolated to ``t_n + theta dt``).  0.5 is
@@ -217,7 +224,8 @@ class Simulation:
                  links=None, crosslink_stiffness: float = 0.0, box: float | None = None,
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
-                 time_scheme: str = "backward_euler", theta: float = 0.5):
+                 time_scheme: str = "backward_euler", theta: float = 0.5,
+                 implicit_tension: bool = True):
         X = np.asarray(positions, dtype=float)
         if X.ndim != 3 or X.shape[2] != 3:
             raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
@@ -274,6 +282,7 @@ class Simulation:
             raise ValueError(f"theta must be in [0.5, 1), got {theta!r}")
         self.time_scheme = time_scheme
         self.theta = float(theta)
+        self.implicit_tension = bool(implicit_tension)
         self._tau_prev = None
         self._xmp_prev = None
         self._setup_links(links, crosslink_stiffness, box, link_scheme, solver_rtol,
@@ -303,6 +312,7 @@ class Simulation:
         self._fibre_stress = np.zeros((n, 2, 3, 3))
         #: nodal (constraint, bending) forces of the last step, (nf, 2, N+1, 3)
         self.last_forces = np.zeros((n, 2, n_tangent + 1, 3))
+        self._tension = np.zeros((n, n_tangent))
         #: nodal velocity K alpha of the last step, (nf, N+1, 3)
         self.last_velocity = np.zeros((n, n_tangent + 1, 3))
         self._status = np.zeros(n, dtype=np.int64)
@@ -507,6 +517,9 @@ class Simulation:
                         self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
                         self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
         self._check_status(t0)
+        if self.implicit_tension:
+            add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
+                                  tau_b, d.chi, theta * h, self._tension)
         if implicit:
             self._coupled_solve(t0, theta * h)
             link_force_impl = np.zeros_like(self._zero_force)
@@ -561,6 +574,8 @@ class Simulation:
                  # the PCG warm start: a different start gives a different
                  # (within-tolerance) solution
                  "alpha": self._alpha.copy(),
+                 # the lagged tension of the implicit tension stiffness
+                 "last_forces": self.last_forces.copy(),
                  "solver_iterations": np.array(self.solver_iterations),
                  "solver_solves": np.array(self.solver_solves)}
         if self._tau_prev is not None:
@@ -577,6 +592,8 @@ class Simulation:
         self.xmp[:] = state["xmp"]
         self.time = float(state["time"])
         self.step_count = int(state["step_count"])
+        if "last_forces" in state:
+            self.last_forces[:] = state["last_forces"]
         if "alpha" in state:
             self._alpha[:] = state["alpha"]
             self.solver_iterations = int(state["solver_iterations"])

@@ -311,6 +311,52 @@ def _node_basis(c, n_tan):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
+def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
+    """Treat the geometric stiffness of fibre tension implicitly (in place on A).
+
+    The step projects the force balance on the kinematic directions K of
+    the assembly configuration, so the constraint force Lambda stays normal
+    to K there; at the new configuration it must be normal to the rotated
+    directions K'.  Rotating tangent k by ``dtau_k = h sum_d alpha_kd v_kd``
+    turns its normals by ``-(v . dtau_k) tau_k``, so ``K^T Lambda' = h T_k
+    alpha_c`` with ``T_k = -sum_j chi_jk (Lambda_j . tau_k)``: the tension
+    at tangent node k times its quadrature weight (positive when the fibre
+    is pulled; the nodal forces Lambda_j are weighted too).  Moving it to
+    the left adds ``h T_k`` to the two diagonal entries of tangent k.  Left
+    explicit (the default before), a tensioned fibre is a string whose
+    transverse modes are integrated by forward Euler: measured unstable for
+    dt T > ~0.05 (BENCHMARKS.md section 3d).  T_k comes from ``lam`` (the
+    previous step's constraint forces, (nf, N+1, 3)), an O(dt) lag.  Only
+    tension is added (``max(T_k, 0)``): compression's negative stiffness is
+    the physical buckling instability and stays explicit, as in the link
+    Hessian, so A stays SPD.  ``tension_out`` (nf, N) receives T_k.
+
+    When the frame configuration ``tau`` is not the base ``tau_b`` (the
+    extrapolated frames of Crank-Nicolson and BDF2), the constraint
+    configuration is ``tau_b + h dtau``, whose offset from the frame adds the
+    constant ``-T_k v_c . (tau_b - tau)_k`` to ``rhs`` (zero for backward
+    Euler).
+    """
+    nf = A.shape[0]
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    for f in prange(nf):
+        for k in range(n_tan):
+            acc = 0.0
+            for j in range(n_pos):
+                acc += chi[j, k] * (lam[f, j, 0] * tau[f, k, 0] + lam[f, j, 1] * tau[f, k, 1]
+                                    + lam[f, j, 2] * tau[f, k, 2])
+            t = -acc
+            tension_out[f, k] = t
+            if t > 0.0:
+                for c in range(2 * k, 2 * k + 2):
+                    A[f, c, c] += h * t
+                    rhs[f, c] -= t * (V[f, c, 0] * (tau_b[f, k, 0] - tau[f, k, 0])
+                                      + V[f, c, 1] * (tau_b[f, k, 1] - tau[f, k, 1])
+                                      + V[f, c, 2] * (tau_b[f, k, 2] - tau[f, k, 2]))
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
 def solve_fibre_blocks(A, rhs, alpha_out, status):
     """Independent per-fibre solves ``A_f alpha_f = rhs_f`` (explicit coupling)."""
     nf, n_alpha = rhs.shape
