@@ -11,7 +11,7 @@ Two measurements (BENCHMARKS.md section 3d), implicit links, gamma_0 = 1:
    max node-position error every 0.05 time units up to t = 0.4 against
    BDF2 at dt = 2.5e-5.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/bdf2_study.py      # ~6 min on one core
+    NUMBA_NUM_THREADS=1 python benchmarks/bdf2_study.py [--built-only]   # ~6 min, one core
 """
 
 from __future__ import annotations
@@ -83,7 +83,8 @@ def built_network_robustness(folder):
     print("|---|---:|" + "---:|" * len(times))
     for scheme, dt in (("bdf2", 5e-5), ("bdf2", 1e-4), ("bdf2", 2e-4), ("bdf2", 1e-3),
                        ("backward_euler", 5e-5), ("backward_euler", 2e-4),
-                       ("backward_euler", 1e-3)):
+                       ("backward_euler", 1e-3), ("crank_nicolson", 2e-4),
+                       ("crank_nicolson", 1e-3)):
         try:
             X = run(scheme, dt)
         except FibreBlowUp as exc:
@@ -94,8 +95,11 @@ def built_network_robustness(folder):
 
 
 def main():
+    import sys
+
     logging.basicConfig(level=logging.WARNING)
-    smooth_network_order()
+    if "--built-only" not in sys.argv:
+        smooth_network_order()
     with tempfile.TemporaryDirectory() as folder:
         built_network_robustness(folder)
 

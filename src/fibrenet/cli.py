@@ -144,9 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],
                    default="backward_euler",
-                   help="first- or second-order time stepping (crank_nicolson and bdf2 are "
-                        "second order but measured unstable on Brownian-built networks; "
-                        "BENCHMARKS.md section 3d)")
+                   help="first- or second-order time stepping (bdf2: second order, L-stable, "
+                        "for implicit links; crank_nicolson: second order but crumples "
+                        "Brownian-built networks; BENCHMARKS.md section 3d)")
     s.add_argument("--explicit-tension", action="store_true",
                    help="leave the tension's geometric stiffness explicit (older, conditionally "
                         "stable treatment; for comparisons)")

@@ -194,12 +194,12 @@ class Simulation:
         i.e. the great-circle extrapolation to O(dt^3)); the shear rate is the
         BDF2 difference of the strain, so affine motion is exact.  The first
         step (no history) is backward Euler.  Stress is reported at the end
-        of the step.  Measured: second order and 7x more accurate than
-        backward Euler at dt = 1e-3 on a smooth random network, but on a
-        Brownian-built network (tension-loaded rough fibres) a period-2
-        tangent oscillation grows on single fibres at dt >= 1e-4, like
-        Crank-Nicolson's crumpling (BENCHMARKS.md section 3d): not yet
-        usable for generated networks.
+        of the step.  Measured (BENCHMARKS.md section 3d): second order, 7x
+        more accurate than backward Euler at dt = 1e-3 on a smooth random
+        network, 12x at dt = 2e-4 on a Brownian-built one; stable there only
+        with ``implicit_tension`` (without it a period-2 tangent oscillation
+        grows on tensioned fibres at dt >= 1e-4).  Meant for implicit links
+        (explicit ones are unstable from dt = 2e-4).
     implicit_tension : bool
         Treat the geometric stiffness of fibre tension implicitly
         (`fibrenet.core.timestep.add_tension_stiffness`; default).  Without
