@@ -99,7 +99,8 @@ def _coupled_matvec(A, link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, y)
 
 @njit(cache=True, fastmath=FASTMATH)
 def build_preconditioner(A, link_fibres, link_sites, hess, RuChi, V, dt, n_tan, P):
-    """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
+    """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place
+    (the link term is added to the lower triangle only).
 
     Returns the index of a fibre whose block is not positive definite, or -1.
     """
@@ -117,8 +118,9 @@ def build_preconditioner(A, link_fibres, link_sites, hess, RuChi, V, dt, n_tan, 
                 for a in range(3):
                     ha0 = hess[l, a, 0] * Jrow[0, c] + hess[l, a, 1] * Jrow[1, c] \
                         + hess[l, a, 2] * Jrow[2, c]
-                    # (J^T h J)[c2, c] = sum_a J[a, c2] (h J)[a, c]
-                    for c2 in range(na):
+                    # (J^T h J)[c2, c] = sum_a J[a, c2] (h J)[a, c]; the lower
+                    # triangle only (c2 >= c): the Cholesky reads nothing else
+                    for c2 in range(c, na):
                         P[f, c2, c] += dt * Jrow[a, c2] * ha0
     return _factorise_blocks(P)
 
