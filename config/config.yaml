@@ -31,21 +31,21 @@ directions: [x, y, z]     # flow direction
 
 shear:
   cycles: 20
-  # Time step (paper: 1e-5). With backward Euler (below), 5e-4 is the first-order
-  # estimate for < 1% at gamma_0 = 1 (1.6% measured at 1e-3); not yet measured.
-  dt: 5.0e-4
+  # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
+  # generated seed-1 network (5 cycles, BENCHMARKS.md s.3e): G'_1 within 4e-7 and
+  # G''_1 within 0.3% (gamma_0 = 1; 0.04% at 0.05) of the converged value at
+  # dt = 2e-3 (dt = 1e-3: G''_1 within 0.07%, at twice the cost).
+  dt: 2.0e-3
   samples_per_cycle: 100
   crosslink_stiffness: 800.0   # K_c
   # implicit: coupled implicit cross-linkers (core.coupled), explicit: springs
   # at the start of the step (needs dt below the link relaxation time ~1e-4)
   link_scheme: implicit
-  # backward Euler: the only scheme found stable on the default generated
-  # networks (one link per site pair, <= 3 per site), whose fibres buckle at
-  # gamma_0 = 1; the theta-method crumples them (theta 0.6 .. 0.9). At dt = 1e-3
-  # BE is 1.6% (gamma_0 = 1) from the converged reference on the study network;
-  # dt = 5e-4 is expected (first order) near 0.8%, not yet measured
-  # (BENCHMARKS.md s.3).
-  time_scheme: backward_euler
+  # bdf2: second order and L-stable (the stiff bending modes of rough thermal
+  # fibres are damped); stable on the generated networks once fibre tension is
+  # implicit. backward_euler is first order (G''_1 off by 22% at dt = 1e-3);
+  # crank_nicolson crumples generated networks (BENCHMARKS.md s.3d).
+  time_scheme: bdf2
   mobility: sbt                # sbt (local drag + finite part) or local
   # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
   # 300-fibre network the steric stress dominates (|sigma_xy| up to 4.4e3 vs
