@@ -25,7 +25,7 @@ def _shear(args) -> int:
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
         link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
-        implicit_tension=not args.explicit_tension)
+        implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -147,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="first- or second-order time stepping (bdf2: second order, L-stable, "
                         "for implicit links; crank_nicolson: second order but crumples "
                         "Brownian-built networks; BENCHMARKS.md section 3d)")
+    s.add_argument("--solver-rtol", type=float, default=None,
+                   help="relative residual of the implicit-link PCG (default 25 dt^2, clipped "
+                        "to [1e-12, 1e-4])")
     s.add_argument("--explicit-tension", action="store_true",
                    help="leave the tension's geometric stiffness explicit (older, conditionally "
                         "stable treatment; for comparisons)")

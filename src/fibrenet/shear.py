@@ -78,6 +78,9 @@ class ShearConfig:
     implicit_tension : bool
         Implicit geometric stiffness of fibre tension (see ``Simulation``);
         False only to reproduce the older, conditionally stable treatment.
+    solver_rtol : float, optional
+        Relative residual of the coupled implicit-link solve (default: the
+        ``Simulation`` default, 25 dt^2 clipped to [1e-12, 1e-4]).
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -98,6 +101,7 @@ class ShearConfig:
     time_scheme: str = "backward_euler"
     theta: float = 0.5
     implicit_tension: bool = True
+    solver_rtol: float | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -124,6 +128,9 @@ class ShearConfig:
         if self.time_scheme not in TIME_SCHEMES:
             raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
                              f"got {self.time_scheme!r}")
+        if self.solver_rtol is not None and not (
+                isinstance(self.solver_rtol, (int, float)) and 0.0 < self.solver_rtol < 1.0):
+            raise ValueError(f"solver_rtol must be in (0, 1), got {self.solver_rtol!r}")
         if not (isinstance(self.theta, (int, float)) and 0.5 <= self.theta < 1.0):
             raise ValueError(f"theta must be in [0.5, 1), got {self.theta!r}")
         if self.link_scheme not in ("explicit", "implicit"):
@@ -246,6 +253,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                      crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
                      link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
                      theta=cfg.theta, implicit_tension=cfg.implicit_tension,
+                     solver_rtol=cfg.solver_rtol,
                      external_force=sterics,
                      external_mechanisms=("steric",))
     min_distance = [np.inf]

@@ -173,8 +173,10 @@ class Simulation:
         coupled implicit treatment of ``core.coupled`` (linearised springs,
         PCG over the whole network).
     solver_rtol : float, optional
-        Relative residual of the coupled solve; default ``dt^2`` clipped to
-        [1e-12, 1e-6] so the solver error stays below the time-step error.
+        Relative residual of the coupled solve; default ``25 dt^2`` clipped
+        to [1e-12, 1e-4], so the solver error stays far below the time-step
+        error (at dt = 2e-3 rtol 1e-4 changes G''_1 by 7e-6 relative, the
+        BDF2 time error is 3e-3; the PCG needs 8 instead of 14 iterations).
     solver_max_iter : int
         PCG iteration cap; exceeding it stops the run with an error.
     n_uniform : int
@@ -343,7 +345,9 @@ class Simulation:
         self.link_scheme = scheme
         self.solver_max_iter = int(max_iter)
         if rtol is None:
-            rtol = min(1e-6, max(1e-12, self.dt ** 2))
+            # measured (BENCHMARKS.md s.3e): at dt = 2e-3, rtol 1e-4 moves G''_1 by
+            # 7e-6 against a BDF2 time error of 3e-3; 25 dt^2 keeps that ratio
+            rtol = min(1e-4, max(1e-12, 25.0 * self.dt ** 2))
         if not (math.isfinite(rtol) and rtol > 0):
             raise ValueError(f"solver_rtol must be > 0, got {rtol!r}")
         self.solver_rtol = float(rtol)
