@@ -13,9 +13,18 @@ G''_1, with wall time per simulated cycle and mean PCG iterations.
 
     NUMBA_NUM_THREADS=1 python benchmarks/implicit_study.py --workdir results/implicit_study
 
-The network is ``random_network(300, link_cutoff=0.1, rest_length="initial",
-seed=1)`` until Brownian construction is available (``--network`` takes a
-network file instead).
+Without ``--network`` the network is ``random_network(300, link_cutoff=0.1,
+rest_length="initial", seed=1)`` (sessions 1-2).  The acceptance study of
+BENCHMARKS.md section 3e (session 3) used the generated network, one process
+per amplitude::
+
+    fibrenet generate --seed 1 --out W/network.nc
+    NUMBA_NUM_THREADS=1 python benchmarks/implicit_study.py --workdir W \
+        --network W/network.nc --amplitudes 1.0 --runs implicit:bdf2:1e-3 \
+        implicit:backward_euler:1e-3 implicit:bdf2:2e-3 implicit:backward_euler:5e-4 \
+        implicit:bdf2:5e-4 explicit:backward_euler:2e-4
+
+(the references, 2e5 steps each, took 49 minutes per amplitude on one core).
 """
 
 from __future__ import annotations

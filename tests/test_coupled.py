@@ -220,3 +220,32 @@ def test_implicit_backward_euler_matches_explicit_links_on_a_buckling_network(tm
         worst[scheme] = w
     assert worst["explicit"] < 0.9                  # the test exercises buckling
     assert abs(worst["implicit"] - worst["explicit"]) < 0.01
+
+
+def test_bdf2_converges_on_a_brownian_built_network(tmp_path):
+    """BDF2 on the default generated network (rough thermal fibres, links stretched to
+    5-14x their rest length at strain ~1): converged to 2e-3 between dt = 2e-4 and 1e-4
+    over t <= 0.25 (measured 4.3e-4).  Regression: with the tension's geometric
+    stiffness explicit, a period-2 tangent oscillation grows on a tensioned fibre from
+    t ~ 0.19 and the two runs differ by 6.1e-2 at t = 0.25 (BENCHMARKS.md s.3d)."""
+    from fibrenet.flow import OscillatoryShear
+    from fibrenet.generate import GenerateConfig, generate_network
+    from fibrenet.simulation import Mobility, Simulation
+
+    cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
+    net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
+    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
+             "rest_lengths": net.rest_lengths}
+
+    def run(dt, implicit_tension=True):
+        sim = Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=dt,
+                         flow=OscillatoryShear(1.0, 1.0), mobility=Mobility(finite_part=True),
+                         volume=cfg.box ** 3, links=links, crosslink_stiffness=800.0,
+                         box=cfg.box, link_scheme="implicit", time_scheme="bdf2",
+                         implicit_tension=implicit_tension)
+        for _ in range(int(round(0.25 / dt))):
+            sim.step()
+        return sim.positions
+
+    fine = run(1e-4)
+    assert np.abs(run(2e-4) - fine).max() < 2e-3
