@@ -308,9 +308,11 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         if now - last_log > progress_interval:
             last_log = now
             rate = (sim.step_count - start_step) / (now - wall0)
-            log.info("step %d/%d  cycle %.2f/%g  %.1f steps/s  ETA %.0f s", sim.step_count,
+            log.info("step %d/%d  cycle %.2f/%g  %.1f steps/s  ETA %.0f s%s", sim.step_count,
                      n_steps, sim.time * cfg.frequency, cfg.cycles, rate,
-                     (n_steps - sim.step_count) / rate)
+                     (n_steps - sim.step_count) / rate,
+                     f"  PCG {sim.mean_solver_iterations:.1f} its/step"
+                     if sim.solver_solves else "")
         if now - last_ckpt > checkpoint_interval:
             last_ckpt = now
             save_checkpoint()
@@ -327,7 +329,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     atomic_write_dataset(ds, out_path)
     if ckpt.exists():
         ckpt.unlink()
-    log.info("wrote %s (%.1f s wall)", out_path, _time.perf_counter() - wall0)
+    log.info("wrote %s (%.1f s wall%s)", out_path, _time.perf_counter() - wall0,
+             f", PCG {sim.mean_solver_iterations:.1f} its/step" if sim.solver_solves else "")
     return ds
 
 
