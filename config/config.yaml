@@ -32,7 +32,7 @@ directions: [x, y, z]     # flow direction
 shear:
   cycles: 20
   # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
-  # generated seed-1 network (5 cycles, BENCHMARKS.md s.3e): G'_1 within 4e-7 and
+  # generated seed-1 network (5 cycles, BENCHMARKS.md s.3e): G'_1 within 4e-6 and
   # G''_1 within 0.3% (gamma_0 = 1; 0.04% at 0.05) of the converged value at
   # dt = 2e-3 (dt = 1e-3: G''_1 within 0.07%, at twice the cost).
   dt: 2.0e-3
