@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from fibrenet.analysis import fourier_coefficients
+from fibrenet.network import Network
 from fibrenet.shear import ShearConfig, run_shear
 from fibrenet.simulation import FibreBlowUp
 
@@ -32,6 +33,7 @@ def main():
     p.add_argument("--dt", type=float, default=2e-3)
     args = p.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    radius = Network.load(args.network).radius
     print("| eps0 | min distance / a | max abs steric sigma_xy | max abs sigma_xy "
           "| G'_1 | G''_1 | wall s |")
     print("|---:|---:|---:|---:|---:|---:|---:|")
@@ -52,7 +54,7 @@ def main():
                 if eps0 > 0 else np.zeros_like(s)
             f = fourier_coefficients(ds.time.values, s, args.amplitude, n_cycles=1)
             dmin = ds.attrs["min_steric_distance"]
-            dmin = dmin / ds.attrs.get("radius", 0.008) if dmin >= 0 else float("nan")
+            dmin = dmin / radius if dmin >= 0 else float("nan")
             print(f"| {eps0:g} | {dmin:.3g} | {np.abs(st).max():.3g} | {np.abs(s).max():.4g} "
                   f"| {f.b[1]:.5g} | {f.a[1]:.4g} | {ds.attrs.get('wall_seconds', 0):.0f} |",
                   flush=True)

@@ -170,6 +170,7 @@ def test_interrupted_run_resumes_to_the_same_dataset(tmp_path, links, scheme):
     (["--amplitude", "0.1", "--direction", "w"], "direction"),
     (["--amplitude", "0.1", "--time-scheme", "crank_nicolson", "--theta", "0.4"], "theta"),
     (["--amplitude", "0.1", "--theta", "1.0"], "theta"),
+    (["--amplitude", "0.1", "--solver-rtol", "0"], "solver_rtol"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main

@@ -442,6 +442,18 @@ def _pick_dangling(n_single, target):
 
 
 @njit(cache=True)
+def _exchange_dangling(n_single, birth, v, total_single):
+    """A reservoir linker binds the site ``v`` picks (``birth``), or the dangling
+    linker ``v`` picks leaves; returns the new number of dangling linkers."""
+    ns = n_single.shape[0]
+    if birth:
+        n_single[min(int(v * ns), ns - 1)] += 1
+        return total_single + 1
+    n_single[_pick_dangling(n_single, v * total_single)] -= 1
+    return total_single - 1
+
+
+@njit(cache=True)
 def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_off_s,
                         t_start, t_end, u, accumulate, acc_single, acc_single_sq,
                         acc_linked):
@@ -493,13 +505,8 @@ def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_
         t += hold
         x = u[i + 1] * a0
         v = u[i + 2]
-        if x < a_birth:                                   # a reservoir linker binds a site
-            s = min(int(v * ns), ns - 1)
-            n_single[s] += 1
-            total_single += 1
-        elif x < a_birth + a_death:                       # a singly bound linker leaves
-            n_single[_pick_dangling(n_single, v * total_single)] -= 1
-            total_single -= 1
+        if x < a_birth + a_death:                         # reservoir exchange
+            total_single = _exchange_dangling(n_single, x < a_birth, v, total_single)
         elif x < a_birth + a_death + a_bind:              # a free end binds a partner site
             target = v * a_bind / k_on_s
             acc = 0.0
@@ -687,13 +694,8 @@ def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, p
         t += hold
         x = u[i + 1] * a0
         v = u[i + 2]
-        if x < a_birth:
-            s = min(int(v * ns), ns - 1)
-            n_single[s] += 1
-            total_single += 1
-        elif x < a_birth + a_death:                       # a singly bound linker leaves
-            n_single[_pick_dangling(n_single, v * total_single)] -= 1
-            total_single -= 1
+        if x < a_birth + a_death:                         # reservoir exchange
+            total_single = _exchange_dangling(n_single, x < a_birth, v, total_single)
         elif x < a_birth + a_death + a_bind:
             # a dangling linker on one site of an unlinked pair binds the other site
             target = v * a_bind / k_on_s

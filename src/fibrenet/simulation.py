@@ -596,12 +596,10 @@ class Simulation:
         self.xmp[:] = state["xmp"]
         self.time = float(state["time"])
         self.step_count = int(state["step_count"])
-        if "last_forces" in state:
-            self.last_forces[:] = state["last_forces"]
-        if "alpha" in state:
-            self._alpha[:] = state["alpha"]
-            self.solver_iterations = int(state["solver_iterations"])
-            self.solver_solves = int(state["solver_solves"])
+        self.last_forces[:] = state["last_forces"]
+        self._alpha[:] = state["alpha"]
+        self.solver_iterations = int(state["solver_iterations"])
+        self.solver_solves = int(state["solver_solves"])
         if "tau_prev" in state:
             self._tau_prev = np.array(state["tau_prev"])
             self._xmp_prev = np.array(state["xmp_prev"])
