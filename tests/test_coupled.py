@@ -54,8 +54,7 @@ def test_pcg_solves_the_coupled_system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        _coupled_matvec(sim._A, lk.fibres, lk.sites, sim._hess, sim._RuChi, sim._V, e, sim.dt,
-                        sim.n_tangent, y)
+        _coupled_matvec(sim._A, lk.fibres, sim._hess, sim._J, e, sim.dt, y)
         M[:, col] = y.ravel()
     assert np.abs(M - M.T).max() < 1e-10 * np.abs(M).max()
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0

@@ -19,7 +19,8 @@ positive-definite system for all alphas,
 
 solved by conjugate gradients preconditioned with each fibre's diagonal
 block ``A_f + theta dt sum_{l at f} J_lf^T h_l J_lf`` (Cholesky-factorised).  The
-site Jacobians are never stored: ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]``.
+site Jacobians ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]`` are formed once per
+step (`site_jacobians`, 3 x n_alpha per link end).
 
 Every reduction runs in a fixed order, so the iterates (and the answer) do
 not depend on the thread count.
@@ -40,24 +41,41 @@ def _kc(c, n_tan):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _site_velocity(RuChi, p, V, x, n_tan, out):
-    """out = J x for the site p of one fibre (V: (n_alpha, 3), x: (n_alpha,))."""
-    out[0] = 0.0
-    out[1] = 0.0
-    out[2] = 0.0
-    for c in range(x.shape[0]):
-        w = RuChi[p, _kc(c, n_tan)] * x[c]
-        out[0] += w * V[c, 0]
-        out[1] += w * V[c, 1]
-        out[2] += w * V[c, 2]
+def site_jacobians(link_fibres, link_sites, RuChi, V, n_tan, J):
+    """``J[l, e] = J_le`` (3 x n_alpha): fibre e's kinematic unknowns -> site velocity.
+
+    ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]`` with p the link's site on
+    fibre e.  Formed once per step so that every PCG iteration reads
+    contiguous rows instead of re-gathering them.
+    """
+    na = V.shape[1]
+    for l in range(link_fibres.shape[0]):
+        for e in range(2):
+            f = link_fibres[l, e]
+            p = link_sites[l, e]
+            for a in range(3):
+                for c in range(na):
+                    J[l, e, a, c] = RuChi[p, _kc(c, n_tan)] * V[f, c, a]
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _add_site_force(RuChi, p, V, g, scale, n_tan, y):
-    """y += scale * J^T g for the site p of one fibre."""
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _site_velocity(Jle, x, out):
+    """out = J_le x (Jle: (3, n_alpha), x: (n_alpha,))."""
+    for a in range(3):
+        acc = 0.0
+        for c in range(x.shape[0]):
+            acc += Jle[a, c] * x[c]
+        out[a] = acc
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _add_site_force(Jle, g, scale, y):
+    """y += scale * J_le^T g."""
+    g0 = scale * g[0]
+    g1 = scale * g[1]
+    g2 = scale * g[2]
     for c in range(y.shape[0]):
-        w = RuChi[p, _kc(c, n_tan)] * scale
-        y[c] += w * (V[c, 0] * g[0] + V[c, 1] * g[1] + V[c, 2] * g[2])
+        y[c] += Jle[0, c] * g0 + Jle[1, c] * g1 + Jle[2, c] * g2
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
@@ -72,7 +90,7 @@ def _block_matvec(A, x, y):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _link_matvec(link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, y):
+def _link_matvec(link_fibres, hess, J, x, dt, y):
     """y += dt sum_l B_l^T h_l B_l x (serial: fixed scatter order)."""
     vi = np.empty(3)
     vj = np.empty(3)
@@ -80,45 +98,40 @@ def _link_matvec(link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, y):
     for l in range(link_fibres.shape[0]):
         i = link_fibres[l, 0]
         j = link_fibres[l, 1]
-        _site_velocity(RuChi, link_sites[l, 0], V[i], x[i], n_tan, vi)
-        _site_velocity(RuChi, link_sites[l, 1], V[j], x[j], n_tan, vj)
+        _site_velocity(J[l, 0], x[i], vi)
+        _site_velocity(J[l, 1], x[j], vj)
         for a in range(3):
-            acc = 0.0
-            for b in range(3):
-                acc += hess[l, a, b] * (vi[b] - vj[b])
-            g[a] = acc
-        _add_site_force(RuChi, link_sites[l, 0], V[i], g, dt, n_tan, y[i])
-        _add_site_force(RuChi, link_sites[l, 1], V[j], g, -dt, n_tan, y[j])
+            g[a] = (hess[l, a, 0] * (vi[0] - vj[0]) + hess[l, a, 1] * (vi[1] - vj[1])
+                    + hess[l, a, 2] * (vi[2] - vj[2]))
+        _add_site_force(J[l, 0], g, dt, y[i])
+        _add_site_force(J[l, 1], g, -dt, y[j])
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _coupled_matvec(A, link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, y):
+def _coupled_matvec(A, link_fibres, hess, J, x, dt, y):
     _block_matvec(A, x, y)
-    _link_matvec(link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, y)
+    _link_matvec(link_fibres, hess, J, x, dt, y)
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def build_preconditioner(A, link_fibres, link_sites, hess, RuChi, V, dt, n_tan, P):
+def build_preconditioner(A, link_fibres, hess, J, dt, P):
     """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
 
     Per link end the rank-3 update ``J^T (dt h J)`` is accumulated in the upper
     triangle, whose rows are contiguous (the inner loop vectorises: 1.8 ms
     against 3.2 ms for the column-wise lower-triangle loop at 300 fibres and
     1283 links), then mirrored into the lower triangle the Cholesky reads.
+    ``J`` holds the site Jacobians of `site_jacobians`.
 
     Returns the index of a fibre whose block is not positive definite, or -1.
     """
     nf, na, _ = A.shape
     P[:, :, :] = A
-    Jrow = np.empty((3, na))
     HJ = np.empty((3, na))
     for l in range(link_fibres.shape[0]):
         for e in range(2):
             f = link_fibres[l, e]
-            p = link_sites[l, e]
-            for a in range(3):
-                for c in range(na):
-                    Jrow[a, c] = RuChi[p, _kc(c, n_tan)] * V[f, c, a]
+            Jrow = J[l, e]
             for a in range(3):
                 for c in range(na):
                     HJ[a, c] = dt * (hess[l, a, 0] * Jrow[0, c] + hess[l, a, 1] * Jrow[1, c]
@@ -174,18 +187,18 @@ def _dot(a, b):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def pcg(A, link_fibres, link_sites, hess, RuChi, V, rhs, dt, n_tan, P, x, rtol, max_iter):
+def pcg(A, link_fibres, hess, J, rhs, dt, P, x, rtol, max_iter):
     """Preconditioned CG for the coupled system; x holds the initial guess.
 
     Returns (iterations, relative residual).  The preconditioner P must be
-    factorised by `build_preconditioner`.
+    factorised by `build_preconditioner`; J holds the site Jacobians.
     """
     nf, na = rhs.shape
     r = np.empty((nf, na))
     z = np.empty((nf, na))
     p = np.empty((nf, na))
     q = np.empty((nf, na))
-    _coupled_matvec(A, link_fibres, link_sites, hess, RuChi, V, x, dt, n_tan, q)
+    _coupled_matvec(A, link_fibres, hess, J, x, dt, q)
     for f in range(nf):
         for c in range(na):
             r[f, c] = rhs[f, c] - q[f, c]
@@ -203,7 +216,7 @@ def pcg(A, link_fibres, link_sites, hess, RuChi, V, rhs, dt, n_tan, P, x, rtol, 
     it = 0
     while it < max_iter:
         it += 1
-        _coupled_matvec(A, link_fibres, link_sites, hess, RuChi, V, p, dt, n_tan, q)
+        _coupled_matvec(A, link_fibres, hess, J, p, dt, q)
         pq = _dot(p, q)
         if not pq > 0.0:
             return -it, res
@@ -226,7 +239,7 @@ def pcg(A, link_fibres, link_sites, hess, RuChi, V, rhs, dt, n_tan, P, x, rtol, 
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def implicit_link_correction(link_fibres, link_sites, hess, RuChi, R_u, V, alpha, dt, n_tan,
+def implicit_link_correction(link_fibres, link_sites, hess, J, R_u, alpha, dt,
                              force_out, link_force_out):
     """Forces of ``-h_l dr_l``, the implicit part of the link forces.
 
@@ -241,8 +254,8 @@ def implicit_link_correction(link_fibres, link_sites, hess, RuChi, R_u, V, alpha
         j = link_fibres[l, 1]
         p = link_sites[l, 0]
         q = link_sites[l, 1]
-        _site_velocity(RuChi, p, V[i], alpha[i], n_tan, vi)
-        _site_velocity(RuChi, q, V[j], alpha[j], n_tan, vj)
+        _site_velocity(J[l, 0], alpha[i], vi)
+        _site_velocity(J[l, 1], alpha[j], vj)
         for a in range(3):
             acc = 0.0
             for b in range(3):

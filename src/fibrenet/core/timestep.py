@@ -36,7 +36,7 @@ from numba import njit, prange
 from ._jit import FASTMATH
 
 from .dense import (cholesky_inplace, cholesky_solve_vec, clamp_spd, forward_substitution,
-                    forward_vec)
+                    forward_vec, gram_lower)
 from .mobility import (_add_local_galerkin_pairs, _add_symmetrised_projection,
                        _finite_part_collocation, _pair_products)
 
@@ -257,14 +257,8 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
     forward_substitution(L, Y, n3, n_alpha)
     # --- A = Y^T Y + dt EI (chi^T B chi)[k, k'] (v . v')
     A = A_out[f]
-    A[:, :] = 0.0
     dtei = theta * dt * ei[f]
-    # Y^T Y by rank-one row updates: contiguous inner loop (vectorises)
-    for r in range(n3):
-        for c in range(n_alpha):
-            yrc = Y[r, c]
-            for c2 in range(c + 1):
-                A[c, c2] += yrc * Y[r, c2]
+    gram_lower(Y, A, n3, n_alpha)
     for c in range(n_alpha):
         kc = _node_basis(c, n_tan)
         for c2 in range(c + 1):
