@@ -23,11 +23,11 @@ from .core.chebyshev import Discretisation, discretisation
 from .core.mobility import local_drag_coefficient
 from .core.coupled import (build_preconditioner, implicit_link_correction, pcg,
                            site_jacobians)
-from .core.links import (_link_forces, _link_hessian_blocks, _linearised_link_forces,
-                         as_links, validate_link_arrays)
+from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
+                         _linearised_link_forces, as_links, validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
-                            assemble_fibres_at,
-                            finish_fibres_at, positions_from_state, solve_fibre_blocks)
+                            assemble_fibres_at, combine_states, finish_fibres_at,
+                            positions_from_state, solve_fibre_blocks)
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 
 __all__ = ["straight_fibres", "Simulation", "Mobility", "FibreBlowUp", "tangents_from_positions"]
@@ -311,6 +311,9 @@ class Simulation:
         self._build_operators()
         n = self.tau.shape[0]
         self._tau_new = np.empty_like(self.tau)
+        # multistep work arrays: assembly (extrapolated) and base states
+        self._tau_a, self._xmp_a = np.empty_like(self.tau), np.empty_like(self.xmp)
+        self._tau_base, self._xmp_base = np.empty_like(self.tau), np.empty_like(self.xmp)
         self._xmp_new = np.empty_like(self.xmp)
         self._fibre_stress = np.zeros((n, 2, 3, 3))
         #: nodal (constraint, bending) forces of the last step, (nf, 2, N+1, 3)
@@ -450,18 +453,18 @@ class Simulation:
             theta = self.theta
             t_a = t_t = t0 + theta * self.dt
             if have_history:
-                tau_a = (1.0 + theta) * self.tau - theta * self._tau_prev
-                tau_a /= np.linalg.norm(tau_a, axis=2, keepdims=True)
-                xmp_a = (1.0 + theta) * self.xmp - theta * self._xmp_prev
+                tau_a, xmp_a = self._tau_a, self._xmp_a
+                combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev,
+                               1.0 + theta, -theta, 1.0, tau_a, xmp_a)
         elif self.time_scheme == "bdf2" and have_history:
             h = 2.0 * self.dt / 3.0
             t_a = t1
-            tau_a = 2.0 * self.tau - self._tau_prev
-            tau_a /= np.linalg.norm(tau_a, axis=2, keepdims=True)
-            xmp_a = 2.0 * self.xmp - self._xmp_prev
-            tau_b = (4.0 * self.tau - self._tau_prev) / 3.0
-            tau_b /= np.linalg.norm(tau_b, axis=2, keepdims=True)
-            xmp_b = (4.0 * self.xmp - self._xmp_prev) / 3.0
+            tau_a, xmp_a = self._tau_a, self._xmp_a
+            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, 2.0, -1.0, 1.0,
+                           tau_a, xmp_a)
+            tau_b, xmp_b = self._tau_base, self._xmp_base
+            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, 4.0, -1.0, 3.0,
+                           tau_b, xmp_b)
             # BDF2 difference of the strain: a material line sheared affinely
             # stays exactly affine, as with the mean rate of backward Euler
             g_m1 = self.flow.strain(t0 - self.dt)
@@ -611,12 +614,8 @@ class Simulation:
         """-(1/V) sum_l r_l f_l^T with r at the assembly configuration and f the
         implicit force (constant part + the solved increment), split half/half
         between the two groups."""
-        lk = self.links
-        per_link = -np.einsum("la,lb->lab", r_a, f) / self.volume
         out = np.zeros((self.n_groups, 3, 3))
-        gi, gj = self.groups[lk.fibres[:, 0]], self.groups[lk.fibres[:, 1]]
-        np.add.at(out, gi, 0.5 * per_link)
-        np.add.at(out, gj, 0.5 * per_link)
+        _link_stress_by_group(r_a, f, self.links.fibres, self.groups, 1.0 / self.volume, out)
         return out
 
     def _check_status(self, t0):

@@ -177,6 +177,25 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
 
 
 @njit(cache=True)
+def _link_stress_by_group(r, f, link_fibres, fibre_group, inv_volume, stress_out):
+    """stress_out[g] += -(1/V) sum_l r_l f_l^T over the links of group g.
+
+    A link between two groups counts half for each (as in `_link_forces`);
+    serial, in link order.
+    """
+    for k in range(link_fibres.shape[0]):
+        gi = fibre_group[link_fibres[k, 0]]
+        gj = fibre_group[link_fibres[k, 1]]
+        wgt = 1.0 if gi == gj else 0.5
+        for a in range(3):
+            for b in range(3):
+                s = -inv_volume * r[k, a] * f[k, b] * wgt
+                stress_out[gi, a, b] += s
+                if gi != gj:
+                    stress_out[gj, a, b] += s
+
+
+@njit(cache=True)
 def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                          stiffness, box, strain, out):
     """Positive semi-definite part of ``d^2 E_k / dr^2`` per link into ``out`` (nl, 3, 3).

@@ -145,6 +145,25 @@ def rotate_tangent(alpha, V, k, tau_frame, tau_base, h, out):
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def combine_states(tau, tau_prev, xmp, xmp_prev, a, b, c, tau_out, xmp_out):
+    """A multistep state from X^n and X^{n-1}: unit tangents along
+    ``a tau + b tau_prev`` and midpoints ``(a xmp + b xmp_prev) / c``
+    (BDF2 base: a, b, c = 4, -1, 3; extrapolation: 2, -1, 1)."""
+    nf, n_tan, _ = tau.shape
+    for f in range(nf):
+        for k in range(n_tan):
+            t0 = a * tau[f, k, 0] + b * tau_prev[f, k, 0]
+            t1 = a * tau[f, k, 1] + b * tau_prev[f, k, 1]
+            t2 = a * tau[f, k, 2] + b * tau_prev[f, k, 2]
+            inv = 1.0 / np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+            tau_out[f, k, 0] = t0 * inv
+            tau_out[f, k, 1] = t1 * inv
+            tau_out[f, k, 2] = t2 * inv
+        for d in range(3):
+            xmp_out[f, d] = (a * xmp[f, d] + b * xmp_prev[f, d]) / c
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def positions_from_state(tau, xmp, chi):
     """Positions (n_fibres, N+1, 3) from tangents and midpoints."""
     nf = tau.shape[0]
