@@ -91,11 +91,12 @@ def test_pair_energy_is_repulsive_erfc_and_truncated():
     assert e[4] == 0.0 and e[5] == 0.0
 
 
+@pytest.mark.parametrize("grid", ["upsampled", "resolved"])
 @pytest.mark.parametrize("strain", [0.0, 0.3])
-def test_force_is_minus_energy_gradient(strain):
+def test_force_is_minus_energy_gradient(strain, grid):
     X = random_fibres(6, 1)
     radius = delta = 0.05
-    res = steric_forces(X, DISC, BOX, strain, radius, EPS0, delta)
+    res = steric_forces(X, DISC, BOX, strain, radius, EPS0, delta, grid=grid)
     assert res.energy > 0 and res.min_distance < 0.1
     h = 1e-7
     fd = np.empty_like(X)
@@ -104,8 +105,9 @@ def test_force_is_minus_energy_gradient(strain):
         Xp[idx] += h
         Xm = X.copy()
         Xm[idx] -= h
-        fd[idx] = -(steric_forces(Xp, DISC, BOX, strain, radius, EPS0, delta).energy
-                    - steric_forces(Xm, DISC, BOX, strain, radius, EPS0, delta).energy) / (2 * h)
+        fd[idx] = -(steric_forces(Xp, DISC, BOX, strain, radius, EPS0, delta, grid=grid).energy
+                    - steric_forces(Xm, DISC, BOX, strain, radius, EPS0, delta,
+                                    grid=grid).energy) / (2 * h)
     err = np.abs(fd - res.forces).max() / np.abs(res.forces).max()
     assert err < 1e-6
 
@@ -121,7 +123,7 @@ def test_cell_list_equals_brute_force(strain, delta, max_cells):
     X = random_fibres(20, 2)
     groups = np.array([0, 1] * 10)
     res = steric_forces(X, DISC, BOX, strain, delta, EPS0, delta, groups=groups,
-                        max_cells=max_cells)
+                        max_cells=max_cells, grid="upsampled")
     F, e, s, dmin = brute_force(X, strain, delta, delta, groups)
     assert e > 0
     assert res.energy == pytest.approx(e, rel=1e-12)
@@ -132,8 +134,8 @@ def test_cell_list_equals_brute_force(strain, delta, max_cells):
 
 def test_integer_strain_is_the_identity_lattice():
     X = random_fibres(20, 3)
-    r0 = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0)
-    r1 = steric_forces(X, DISC, BOX, 2.3, 0.02, EPS0)
+    r0 = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, grid="upsampled")
+    r1 = steric_forces(X, DISC, BOX, 2.3, 0.02, EPS0, grid="upsampled")
     assert r1.energy == pytest.approx(r0.energy, rel=1e-12)
     np.testing.assert_allclose(r1.forces, r0.forces, atol=1e-12 * np.abs(r0.forces).max())
 
@@ -144,12 +146,12 @@ def test_no_self_fibre_interaction():
     coil = np.stack([0.01 * np.cos(12 * np.pi * s), 0.01 * np.sin(12 * np.pi * s),
                      0.05 * s], axis=1) + 0.7
     X = coil[None]
-    res = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0)
+    res = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, grid="upsampled")
     assert res.energy == 0.0 and not res.forces.any() and not res.stress.any()
     assert res.min_distance == np.inf
     # a second coil next to it: only the inter-fibre pairs count
     X2 = np.stack([coil, coil + [0.03, 0.0, 0.0]])
-    res2 = steric_forces(X2, DISC, BOX, 0.3, 0.02, EPS0)
+    res2 = steric_forces(X2, DISC, BOX, 0.3, 0.02, EPS0, grid="upsampled")
     F, e, stress, dmin = brute_force(X2, 0.3, 0.02, 0.02)
     assert res2.energy > 0
     assert res2.energy == pytest.approx(e, rel=1e-12)
@@ -167,7 +169,7 @@ def test_fibre_sees_its_own_periodic_image():
     zero = np.zeros_like(s)
     X = (np.stack([s, zero, zero], 1) + 0.75)[None]
     delta = 0.15                                        # r_c = 0.6 > 0.5
-    res = steric_forces(X, DISC, BOX, 0.0, delta, EPS0, delta)
+    res = steric_forces(X, DISC, BOX, 0.0, delta, EPS0, delta, grid="upsampled")
     F, e, stress, dmin = brute_force(X, 0.0, delta, delta)
     assert res.min_distance == pytest.approx(0.5, rel=1e-12) == dmin
     assert res.energy > 0 and res.energy == pytest.approx(e, rel=1e-12)
@@ -187,7 +189,7 @@ def test_min_distance_of_two_crossing_fibres():
     X = np.stack([np.stack([s, zero, zero], 1) + [0.75, 1.49, 0.75],
                   np.stack([zero, zero, s], 1) + [0.75 - g * BOX, 0.02, 0.75]])
     delta = 0.03
-    res = steric_forces(X, DISC, BOX, g, delta, EPS0, delta)
+    res = steric_forces(X, DISC, BOX, g, delta, EPS0, delta, grid="upsampled")
     # the upsampled grid has no node at s = 1/2: the closest nodes are at
     # |s - 1/2| = cos(8 pi / 17) / 2 on both fibres
     off = 0.5 * np.cos(8 * np.pi / 17)
@@ -200,19 +202,111 @@ def test_min_distance_of_two_crossing_fibres():
     # the pair pushes apart along y: fibre 0 (just below the image) goes down
     assert res.forces[0, :, 1].sum() < 0 < res.forces[1, :, 1].sum()
     # and the same configuration at g + 1 (same lattice) gives the same result
-    assert steric_forces(X, DISC, BOX, g + 1, delta, EPS0, delta).energy == \
+    assert steric_forces(X, DISC, BOX, g + 1, delta, EPS0, delta, grid="upsampled").energy == \
         pytest.approx(res.energy, rel=1e-12)
 
 
 def test_deterministic_and_validated():
     X = random_fibres(20, 4)
-    a = steric_forces(X, DISC, BOX, -0.8, 0.02, EPS0)
-    b = steric_forces(X, DISC, BOX, -0.8, 0.02, EPS0)
+    a = steric_forces(X, DISC, BOX, -0.8, 0.02, EPS0, grid="upsampled")
+    b = steric_forces(X, DISC, BOX, -0.8, 0.02, EPS0, grid="upsampled")
     assert a.energy == b.energy
     assert np.array_equal(a.forces, b.forces) and np.array_equal(a.stress, b.stress)
     with pytest.raises(ValueError, match="radius"):
-        steric_forces(X, DISC, BOX, 0.0, 0.0, EPS0)
+        steric_forces(X, DISC, BOX, 0.0, 0.0, EPS0, grid="upsampled")
     with pytest.raises(ValueError, match="box"):
-        steric_forces(X, DISC, 0.5, 0.0, 0.2, EPS0)        # r_c = 0.8 > box
+        steric_forces(X, DISC, 0.5, 0.0, 0.2, EPS0, grid="upsampled")        # r_c = 0.8 > box
     with pytest.raises(ValueError, match="positions"):
-        steric_forces(X[:, :3], DISC, BOX, 0.0, 0.02, EPS0)
+        steric_forces(X[:, :3], DISC, BOX, 0.0, 0.02, EPS0, grid="upsampled")
+
+
+def _exact_crossing_energy(r, radius, eps0, delta):
+    """Two perpendicular straight fibres whose axes pass r apart, crossing
+    far from their ends: E = (eps0/a^2) 2 pi int_r^rc e_hat(rho) rho drho."""
+    from scipy.integrate import quad
+
+    rc = steric_cutoff(delta)
+    ecut = erfc(rc / (delta * np.sqrt(2)))
+    val, _ = quad(lambda p: (erfc(p / (delta * np.sqrt(2))) - ecut) * p, r, rc,
+                  epsabs=0, epsrel=1e-13)
+    return eps0 / radius ** 2 * 2 * np.pi * val
+
+
+def _exact_parallel_energy(r, radius, eps0, delta, length=1.0):
+    """Two parallel straight fibres side by side, r apart, ends aligned:
+    E = (eps0/a^2) int_{-l}^{l} (l - |u|) e_hat(sqrt(r^2 + u^2)) du."""
+    from scipy.integrate import quad
+
+    rc = steric_cutoff(delta)
+    ecut = erfc(rc / (delta * np.sqrt(2)))
+    umax = np.sqrt(max(rc ** 2 - r ** 2, 0.0))
+    val, _ = quad(lambda u: (length - u) * (erfc(np.hypot(r, u) / (delta * np.sqrt(2)))
+                                            - ecut), 0.0, umax, epsabs=0, epsrel=1e-13)
+    return eps0 / radius ** 2 * 2 * val
+
+
+def _pair(kind, r):
+    s = DISC.s_position - 0.5
+    zero = np.zeros_like(s)
+    c = np.array([0.75, 0.75, 0.75])
+    f0 = np.stack([s, zero, zero], 1) + c
+    if kind == "crossing":
+        f1 = np.stack([zero, s, zero + r], 1) + c
+    else:
+        f1 = np.stack([s, zero, zero + r], 1) + c
+    return np.stack([f0, f1])
+
+
+def _relative_error(kind, r_over_a, spacing, a=0.008):
+    exact = (_exact_crossing_energy if kind == "crossing" else _exact_parallel_energy)(
+        r_over_a * a, a, 1.0, a)
+    e = steric_forces(_pair(kind, r_over_a * a), DISC, BOX, 0.0, a, 1.0, a,
+                      spacing=spacing).energy
+    return abs(e - exact) / exact
+
+
+def test_resolved_grid_converges_to_the_exact_crossing_energy():
+    """delta = a (the paper's radius): two straight fibres crossing 0.7 a
+    apart.  The integrand is smooth, so the trapezoid sum converges faster
+    than any power: 2.5e-3, 1e-5, 9e-7 at spacing delta, delta/2, delta/4."""
+    errs = [_relative_error("crossing", 0.7, h) for h in (1.0, 0.5, 0.25)]
+    assert errs[0] < 3e-3
+    assert errs[1] < 2e-5 and errs[2] < 2e-6
+    assert errs[0] / errs[1] > 50
+
+
+@pytest.mark.parametrize("kind, r_over_a", [("crossing", 0.0), ("parallel", 0.7),
+                                            ("parallel", 2.0)])
+def test_resolved_grid_second_order_at_kinks_and_ends(kind, r_over_a):
+    """Where the integrand has a kink (a crossing at r = 0) or the fibre ends
+    cut it off (parallel fibres), the trapezoid rule is second order."""
+    e1, e2, e4 = (_relative_error(kind, r_over_a, h) for h in (1.0, 0.5, 0.25))
+    assert e1 < 3e-2
+    assert e2 / e4 > 3.0
+
+
+def test_energy_barely_depends_on_where_a_crossing_falls():
+    """Sliding a crossing between grid points changes the energy by < 3e-3
+    at the default spacing (no artificial corrugation to speak of)."""
+    a = 0.008
+    es = []
+    for shift in np.linspace(0.0, a, 9):
+        X = _pair("crossing", 0.7 * a)
+        X[1, :, 1] += shift
+        es.append(steric_forces(X, DISC, BOX, 0.0, a, 1.0, a).energy)
+    assert (max(es) - min(es)) / np.mean(es) < 3e-3
+
+
+def test_upsampled_grid_does_not_resolve_delta_equal_a():
+    """Why the resolved grid is the default: with delta = a the 2(N+1)-point
+    grid misses most of a crossing's energy (here by more than half)."""
+    a = 0.008
+    X = _pair("crossing", 0.0)
+    exact = _exact_crossing_energy(0.0, a, 1.0, a)
+    up = steric_forces(X, DISC, BOX, 0.0, a, 1.0, a, grid="upsampled").energy
+    assert abs(up - exact) > 0.5 * exact
+
+
+def test_steric_grid_rejects_unknown_name():
+    with pytest.raises(ValueError, match="grid"):
+        steric_forces(_pair("crossing", 0.0), DISC, BOX, 0.0, 0.008, 1.0, grid="fine")

@@ -28,13 +28,31 @@ intra-fibre term of the model is not a steric one.  A point pair and its
 mirror (Q with image -n seen from P with image n) are one physical pair and
 count once.
 
-Forces on the nodes by the chain rule: ``F_X = -E_up^T dE/dY``.
+Forces on the nodes by the chain rule: ``F_X = -E^T dE/dY``.
+
+**Quadrature grid** (``grid``).  The kernel has width delta = a, far below the
+spacing of the 2(N+1)-point upsampled grid (about 7 a at N = 12), so on
+that grid two fibres that cross between points barely see each other: the
+double sum is not a quadrature of the energy (it misses a crossing
+entirely, `tests/test_sterics.py`).  The default grid, ``"resolved"``, puts
+``n = ceil(l / (h delta)) + 1`` uniform points on each fibre (spacing at most
+``h delta``, h = ``spacing``, default `RESOLVED_SPACING` = 1) with trapezoid
+weights, interpolated from the Chebyshev nodes.  Measured against the exact
+energy of two straight fibres (delta = a): crossing 0.7 a apart, relative
+error 2.5e-3 at h = 1, 1e-5 at h = 1/2, 9e-7 at h = 1/4 (spectral, the
+integrand is smooth); crossing at zero distance (the kernel has a kink at
+r = 0) and parallel fibres (ends) converge at second order, 1.8e-2 and
+1.9e-3 at h = 1.  The energy varies by 2e-3 as a crossing slides between
+points at h = 1.  The cost is the number of points: 18 ms per evaluation at
+300 fibres (h = 1), 53 ms (h = 1/2), against 3 ms on the upsampled grid.
+``"upsampled"`` (``E_up``, Clenshaw-Curtis weights) is kept for kernels whose
+width is comparable to the grid spacing, and for the tests of the pair search.
 
 Stress: ``sigma = -(1/V) sum_pairs r_PQ F_PQ^T`` with ``r_PQ`` the lab-frame
 separation of a point pair and ``F_PQ`` the force on point P; split by
 subnetwork group like the links (half to each fibre's group).
 
-Pair search: a cell list over all upsampled points in *deforming*
+Pair search: a cell list over all quadrature points in *deforming*
 coordinates ``(x - g y, y, z)``, with the strain first reduced to
 ``[-1/2, 1/2]`` (an integer strain maps the image lattice to itself).  In
 those coordinates the images form the plain cubic lattice ``L Z^3``, so the
@@ -69,8 +87,16 @@ __all__ = [
     "steric_cutoff",
     "pair_energy",
     "upsampled_points",
+    "steric_grid",
     "steric_forces",
+    "STERIC_GRIDS",
 ]
+
+#: quadrature grids of `steric_forces`
+STERIC_GRIDS = ("resolved", "upsampled")
+
+#: point spacing of the resolved grid, in units of delta
+RESOLVED_SPACING = 1.0
 
 #: r_c = CUTOFF_FACTOR * delta
 CUTOFF_FACTOR = 4.0
@@ -85,12 +111,12 @@ _SQRT2 = math.sqrt(2.0)
 @njit(cache=True)
 def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
                          prefactor, delta, r_cut, max_cells, force_out, stress_out):
-    """Pair forces on the upsampled points; returns (energy, min distance).
+    """Pair forces on the quadrature points; returns (energy, min distance).
 
     Parameters
     ----------
     Y : float64 (n_pts, 3)
-        Lab-frame upsampled points, unwrapped.
+        Lab-frame quadrature points, unwrapped.
     point_fibre : int64 (n_pts,)
         Fibre of each point.
     point_weight : float64 (n_pts,)
@@ -322,9 +348,54 @@ def upsampled_points(positions, discretisation) -> np.ndarray:
     return np.matmul(discretisation.E_up, X)
 
 
+_GRID_CACHE: dict = {}
+
+
+def steric_grid(discretisation, delta: float, grid: str = "resolved",
+                spacing: float | None = None):
+    """Quadrature points of the steric energy on one fibre.
+
+    Parameters
+    ----------
+    discretisation : Discretisation
+    delta : float
+        Kernel width (sets the spacing of the resolved grid).
+    grid : {"resolved", "upsampled"}
+        See the module docstring.
+    spacing : float, optional
+        Largest point spacing of the resolved grid in units of delta
+        (default `RESOLVED_SPACING`).
+
+    Returns
+    -------
+    (E, w) : ndarray (n_points, N+1), ndarray (n_points,)
+        Node positions -> points, and the points' weights (``sum(w) = l``).
+    """
+    if grid == "upsampled":
+        return discretisation.E_up, discretisation.w_up
+    if grid != "resolved":
+        raise ValueError(f"grid must be one of {STERIC_GRIDS}, got {grid!r}")
+    spacing = RESOLVED_SPACING if spacing is None else float(spacing)
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing must be positive, got {spacing!r}")
+    length = float(discretisation.length)
+    n = int(math.ceil(length / (spacing * float(delta)) - 1e-9)) + 1
+    key = (discretisation.n_tangent, length, n)
+    if key not in _GRID_CACHE:
+        from .chebyshev import interpolation_matrix
+
+        s = np.linspace(0.0, length, n)
+        w = np.full(n, length / (n - 1))
+        w[0] = w[-1] = 0.5 * length / (n - 1)
+        E = np.ascontiguousarray(interpolation_matrix(discretisation.s_position, s))
+        _GRID_CACHE[key] = (E, w)
+    return _GRID_CACHE[key]
+
+
 def steric_forces(positions, discretisation, box: float, strain: float, radius: float,
                   eps0: float, delta: float | None = None, groups=None,
-                  n_groups=None, *, max_cells: int | None = None) -> StericResult:
+                  n_groups=None, *, grid: str = "resolved", spacing: float | None = None,
+                  max_cells: int | None = None) -> StericResult:
     """Steric repulsion forces, energy, stress and closest approach.
 
     Parameters
@@ -347,6 +418,12 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         Subnetwork label per fibre (default all 0).
     n_groups : int, optional
         Number of stress groups returned (default ``max(groups) + 1``).
+    grid : {"resolved", "upsampled"}
+        Quadrature points on each fibre (`steric_grid`; module docstring).
+        The default resolves the kernel width.
+    spacing : float, optional
+        Point spacing of the resolved grid in units of delta (default
+        `RESOLVED_SPACING` = 1).
     max_cells : int, optional
         Cap on the number of cells of the cell list (default
         ``max(8 n_points, 2^20)``, a few MB).  Coarser cells give the same
@@ -357,7 +434,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     StericResult
         ``forces`` (n_fibres, N+1, 3) nodal forces ``-E_up^T dE/dY``;
         ``energy``; ``stress`` (n_groups, 3, 3); ``min_distance``, the
-        smallest distance between upsampled points of different fibres (or
+        smallest distance between quadrature points of different fibres (or
         of a fibre and its own periodic image) found within the cut-off,
         ``inf`` if no pair is that close.
 
@@ -386,11 +463,12 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     nf = X.shape[0]
     grp, ng = _prepare_groups(groups, nf, n_groups)
 
-    E_up = np.ascontiguousarray(discretisation.E_up, dtype=np.float64)
+    E_up, w_pts = steric_grid(discretisation, delta, grid, spacing)
+    E_up = np.ascontiguousarray(E_up, dtype=np.float64)
     n_up = E_up.shape[0]
     Y = np.ascontiguousarray(np.matmul(E_up, X).reshape(nf * n_up, 3))
     point_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_up)
-    point_weight = np.ascontiguousarray(np.tile(discretisation.w_up, nf), dtype=np.float64)
+    point_weight = np.ascontiguousarray(np.tile(w_pts, nf), dtype=np.float64)
     if max_cells is None:
         max_cells = max(8 * len(Y), 1 << 20)
     elif int(max_cells) < 1:
