@@ -310,3 +310,30 @@ def test_upsampled_grid_does_not_resolve_delta_equal_a():
 def test_steric_grid_rejects_unknown_name():
     with pytest.raises(ValueError, match="grid"):
         steric_forces(_pair("crossing", 0.0), DISC, BOX, 0.0, 0.008, 1.0, grid="fine")
+
+
+@pytest.mark.parametrize("strain", [0.0, 0.3, -0.8])
+@pytest.mark.parametrize("delta, max_cells", [(0.008, None), (0.02, None), (0.02, 100),
+                                              (0.1, None)])
+def test_two_level_search_equals_direct_resolved_sum(strain, delta, max_cells):
+    """The coarse-grid search finds exactly the fine pairs of the direct cell
+    list (same energy, forces, stress and closest approach to round-off),
+    across the periodic and Lees-Edwards boundaries."""
+    X = random_fibres(40, 4, bend=0.1)
+    X[1] = X[0] + np.array([0.3 * delta, 0.0, 0.5 * delta])   # a near-overlapping pair
+    groups = np.array([0, 1] * 20)
+    kw = dict(groups=groups, max_cells=max_cells)
+    ref = steric_forces(X, DISC, BOX, strain, delta, EPS0, delta, method="direct", **kw)
+    new = steric_forces(X, DISC, BOX, strain, delta, EPS0, delta, **kw)
+    assert ref.energy > 0
+    assert new.energy == pytest.approx(ref.energy, rel=1e-12)
+    np.testing.assert_allclose(new.forces, ref.forces, rtol=0,
+                               atol=1e-12 * np.abs(ref.forces).max())
+    np.testing.assert_allclose(new.stress, ref.stress, rtol=0,
+                               atol=1e-12 * np.abs(ref.stress).max())
+    assert new.min_distance == pytest.approx(ref.min_distance, rel=1e-12)
+
+
+def test_steric_method_rejects_unknown_name():
+    with pytest.raises(ValueError, match="method"):
+        steric_forces(_pair("crossing", 0.0), DISC, BOX, 0.0, 0.008, 1.0, method="fast")

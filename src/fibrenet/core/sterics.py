@@ -43,8 +43,10 @@ error 2.5e-3 at h = 1, 1e-5 at h = 1/2, 9e-7 at h = 1/4 (spectral, the
 integrand is smooth); crossing at zero distance (the kernel has a kink at
 r = 0) and parallel fibres (ends) converge at second order, 1.8e-2 and
 1.9e-3 at h = 1.  The energy varies by 2e-3 as a crossing slides between
-points at h = 1.  The cost is the number of points: 18 ms per evaluation at
-300 fibres (h = 1), 53 ms (h = 1/2), against 3 ms on the upsampled grid.
+points at h = 1.  The pairs are found through a coarse grid (every ~r_c/h-th
+point; `_steric_two_level`), which gives exactly the sum of a cell list over
+all fine points (`method="direct"`, tested to 1e-12) at about 0.7 of its
+cost: the rest is the fine pairs themselves, which the resolution needs.
 ``"upsampled"`` (``E_up``, Clenshaw-Curtis weights) is kept for kernels whose
 width is comparable to the grid spacing, and for the tests of the pair search.
 
@@ -109,37 +111,9 @@ _SQRT2 = math.sqrt(2.0)
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
-                         prefactor, delta, r_cut, max_cells, force_out, stress_out):
-    """Pair forces on the quadrature points; returns (energy, min distance).
-
-    Parameters
-    ----------
-    Y : float64 (n_pts, 3)
-        Lab-frame quadrature points, unwrapped.
-    point_fibre : int64 (n_pts,)
-        Fibre of each point.
-    point_weight : float64 (n_pts,)
-        Quadrature weight of each point.
-    fibre_group : int64 (n_fibres,)
-    box : float
-    strain : float
-        Already reduced to [-1/2, 1/2].
-    prefactor : float
-        eps0 / a^2.
-    delta, r_cut : float
-    max_cells : int
-        Upper bound on the number of cells (memory cap).
-    force_out : float64 (n_pts, 3)
-        Overwritten with the force on each point.
-    stress_out : float64 (n_groups, 3, 3)
-        Stress added to it.
-
-    Every ordered pair (P, Q, image) is visited: P takes half the pair energy,
-    its own force and half the pair stress (to P's group).  The reverse
-    ordered pair supplies the other halves, so no point ever writes to
-    another point's accumulator.
-    """
+def _cell_list(Y, box, strain, r_cut, max_cells):
+    """Cell list of points Y in wrapped deforming coordinates (see the module
+    docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
     n_pts = Y.shape[0]
     g = strain
     # wrapped deforming coordinates W and the image M removed by wrapping:
@@ -194,6 +168,45 @@ def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
         c = cell_of[P]
         order[fill[c]] = P
         fill[c] += 1
+
+    return W, M, nc0, nc1, nc2, cell_of, start, order
+
+
+@njit(cache=True)
+def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
+                         prefactor, delta, r_cut, max_cells, force_out, stress_out):
+    """Pair forces on the quadrature points; returns (energy, min distance).
+
+    Parameters
+    ----------
+    Y : float64 (n_pts, 3)
+        Lab-frame quadrature points, unwrapped.
+    point_fibre : int64 (n_pts,)
+        Fibre of each point.
+    point_weight : float64 (n_pts,)
+        Quadrature weight of each point.
+    fibre_group : int64 (n_fibres,)
+    box : float
+    strain : float
+        Already reduced to [-1/2, 1/2].
+    prefactor : float
+        eps0 / a^2.
+    delta, r_cut : float
+    max_cells : int
+        Upper bound on the number of cells (memory cap).
+    force_out : float64 (n_pts, 3)
+        Overwritten with the force on each point.
+    stress_out : float64 (n_groups, 3, 3)
+        Stress added to it.
+
+    Every ordered pair (P, Q, image) is visited: P takes half the pair energy,
+    its own force and half the pair stress (to P's group).  The reverse
+    ordered pair supplies the other halves, so no point ever writes to
+    another point's accumulator.
+    """
+    n_pts = Y.shape[0]
+    g = strain
+    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Y, box, g, r_cut, max_cells)
 
     inv_vol = 1.0 / (box * box * box)
     inv_s = 1.0 / (delta * math.sqrt(2.0))
@@ -281,6 +294,140 @@ def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
         force_out[P, 1] = fy
         force_out[P, 2] = fz
         # half of each pair's stress -(1/V) r F^T goes to P's group here
+        h = -0.5 * inv_vol
+        stress_out[gP, 0, 0] += h * s00
+        stress_out[gP, 0, 1] += h * s01
+        stress_out[gP, 0, 2] += h * s02
+        stress_out[gP, 1, 0] += h * s10
+        stress_out[gP, 1, 1] += h * s11
+        stress_out[gP, 1, 2] += h * s12
+        stress_out[gP, 2, 0] += h * s20
+        stress_out[gP, 2, 1] += h * s21
+        stress_out[gP, 2, 2] += h * s22
+    return energy, math.sqrt(min_d2)
+
+
+@njit(cache=True)
+def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
+                      strain, prefactor, delta, r_cut, coarse_cut, max_cells, force_out,
+                      stress_out):
+    """The resolved-grid sum of `_steric_point_forces`, found through a coarse grid.
+
+    Each fine point belongs to one coarse point (the nearest along its fibre):
+    the fine points of coarse point P are ``fine_start[P] <= p <
+    fine_start[P + 1]`` (fibres stored consecutively).  If two fine points are
+    within ``r_cut``, their coarse points are within ``coarse_cut = r_cut +
+    2 d`` (d: the largest arc distance from a fine point to its coarse point;
+    a chord is never longer than its arc).  So a cell list over the coarse
+    points at ``coarse_cut`` finds every coarse pair that can hold a fine pair
+    within ``r_cut``, and each fine pair lies in exactly one coarse pair (the
+    assignment is a partition): the sum is the same as over all fine pairs,
+    at the cost of the coarse search plus the few close coarse pairs.
+
+    As in `_steric_point_forces`, every ordered coarse pair (P, Q, image) is
+    visited and P's fine points take half the energy, their own forces and
+    half the stress: serial, every fine point writes only its own force.
+    ``force_out`` (n_fine, 3) is overwritten.  Returns (energy, min distance).
+    """
+    n_c = Yc.shape[0]
+    g = strain
+    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Yc, box, g, coarse_cut, max_cells)
+    inv_vol = 1.0 / (box * box * box)
+    inv_s = 1.0 / (delta * math.sqrt(2.0))
+    dprefactor = prefactor * math.sqrt(2.0 / math.pi) / delta
+    e_cut = math.erfc(r_cut * inv_s)
+    rc2 = r_cut * r_cut
+    cc2 = coarse_cut * coarse_cut
+    inv_2d2 = 0.5 / (delta * delta)
+    energy = 0.0
+    min_d2 = np.inf
+    for p in range(Yf.shape[0]):
+        force_out[p, 0] = 0.0
+        force_out[p, 1] = 0.0
+        force_out[p, 2] = 0.0
+    for P in range(n_c):
+        c = cell_of[P]
+        c2 = c % nc2
+        c1 = (c // nc2) % nc1
+        c0 = c // (nc1 * nc2)
+        fP = coarse_fibre[P]
+        gP = fibre_group[fP]
+        s00 = 0.0
+        s01 = 0.0
+        s02 = 0.0
+        s10 = 0.0
+        s11 = 0.0
+        s12 = 0.0
+        s20 = 0.0
+        s21 = 0.0
+        s22 = 0.0
+        for o0 in range(-1, 2):
+            t0 = c0 + o0
+            i0 = t0 // nc0
+            t0 -= i0 * nc0
+            for o1 in range(-1, 2):
+                t1 = c1 + o1
+                i1 = t1 // nc1
+                t1 -= i1 * nc1
+                for o2 in range(-1, 2):
+                    t2 = c2 + o2
+                    i2 = t2 // nc2
+                    t2 -= i2 * nc2
+                    cn = (t0 * nc1 + t1) * nc2 + t2
+                    for idx in range(start[cn], start[cn + 1]):
+                        Q = order[idx]
+                        if (coarse_fibre[Q] == fP and i0 + M[P, 0] == M[Q, 0]
+                                and i1 + M[P, 1] == M[Q, 1] and i2 + M[P, 2] == M[Q, 2]):
+                            continue
+                        du = W[P, 0] - (W[Q, 0] + box * i0)
+                        dy = W[P, 1] - (W[Q, 1] + box * i1)
+                        dz = W[P, 2] - (W[Q, 2] + box * i2)
+                        dx = du + g * dy
+                        if dx * dx + dy * dy + dz * dz >= cc2:
+                            continue
+                        # lab-frame image offset: r = Y_P - (Y_Q + o)
+                        ox = Yc[P, 0] - Yc[Q, 0] - dx
+                        oy = Yc[P, 1] - Yc[Q, 1] - dy
+                        oz = Yc[P, 2] - Yc[Q, 2] - dz
+                        for pf in range(fine_start[P], fine_start[P + 1]):
+                            wP = fine_weight[pf]
+                            fx = 0.0
+                            fy = 0.0
+                            fz = 0.0
+                            for qf in range(fine_start[Q], fine_start[Q + 1]):
+                                rx = Yf[pf, 0] - Yf[qf, 0] - ox
+                                ry = Yf[pf, 1] - Yf[qf, 1] - oy
+                                rz = Yf[pf, 2] - Yf[qf, 2] - oz
+                                r2 = rx * rx + ry * ry + rz * rz
+                                if r2 >= rc2:
+                                    continue
+                                if r2 < min_d2:
+                                    min_d2 = r2
+                                r = math.sqrt(r2)
+                                ww = wP * fine_weight[qf]
+                                energy += 0.5 * prefactor * (math.erfc(r * inv_s) - e_cut) * ww
+                                if r > 0.0:
+                                    c_f = dprefactor * math.exp(-r2 * inv_2d2) * ww / r
+                                else:
+                                    c_f = 0.0
+                                gx = c_f * rx
+                                gy = c_f * ry
+                                gz = c_f * rz
+                                fx += gx
+                                fy += gy
+                                fz += gz
+                                s00 += rx * gx
+                                s01 += rx * gy
+                                s02 += rx * gz
+                                s10 += ry * gx
+                                s11 += ry * gy
+                                s12 += ry * gz
+                                s20 += rz * gx
+                                s21 += rz * gy
+                                s22 += rz * gz
+                            force_out[pf, 0] += fx
+                            force_out[pf, 1] += fy
+                            force_out[pf, 2] += fz
         h = -0.5 * inv_vol
         stress_out[gP, 0, 0] += h * s00
         stress_out[gP, 0, 1] += h * s01
@@ -392,10 +539,48 @@ def steric_grid(discretisation, delta: float, grid: str = "resolved",
     return _GRID_CACHE[key]
 
 
+def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_cut,
+               max_cells):
+    """`_steric_two_level` on the resolved grid; None if the coarse cut-off
+    does not fit the box (the caller then sums directly)."""
+    nf = X.shape[0]
+    n_f = E_fine.shape[0]
+    Yf = np.matmul(E_fine, X)                                   # (nf, n_f, 3)
+    # coarse points: every m-th fine point, m ~ r_c / spacing (so the coarse
+    # cut-off is about 2 r_c); each fine point goes to the nearest coarse
+    # point along the fibre (ties to the lower one)
+    m = max(1, int(round(r_cut / (length / (n_f - 1)))))
+    coarse_idx = np.unique(np.append(np.arange(0, n_f, m), n_f - 1))
+    owner = np.argmin(np.abs(np.arange(n_f)[:, None] - coarse_idx[None, :]), axis=1)
+    # the largest distance (in space, so exact for any stretch of the
+    # interpolant) from a fine point to its coarse point
+    d_max = float(np.linalg.norm(Yf - Yf[:, coarse_idx[owner]], axis=2).max())
+    coarse_cut = (r_cut + 2.0 * d_max) * (1.0 + 1e-12)
+    if box < coarse_cut * math.sqrt(1.0 + g * g):
+        return None
+    n_c = len(coarse_idx)
+    counts = np.bincount(owner, minlength=n_c)
+    fine_start = np.zeros(nf * n_c + 1, dtype=np.int64)
+    fine_start[1:] = np.cumsum(np.tile(counts, nf))
+    # owner is non-decreasing: the fine points are already grouped by coarse
+    # point, in arc order
+    Yc = np.ascontiguousarray(Yf[:, coarse_idx].reshape(nf * n_c, 3))
+    coarse_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_c)
+    Yf_flat = np.ascontiguousarray(Yf.reshape(nf * n_f, 3))
+    w = np.ascontiguousarray(np.tile(w_fine, nf), dtype=np.float64)
+    f_pts = np.empty_like(Yf_flat)
+    stress = np.zeros((ng, 3, 3), dtype=np.float64)
+    energy, dmin = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp, box, g,
+                                     prefactor, delta, r_cut, coarse_cut, max_cells, f_pts,
+                                     stress)
+    forces = np.matmul(E_fine.T, f_pts.reshape(nf, n_f, 3))
+    return StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
+
+
 def steric_forces(positions, discretisation, box: float, strain: float, radius: float,
                   eps0: float, delta: float | None = None, groups=None,
                   n_groups=None, *, grid: str = "resolved", spacing: float | None = None,
-                  max_cells: int | None = None) -> StericResult:
+                  method: str = "two_level", max_cells: int | None = None) -> StericResult:
     """Steric repulsion forces, energy, stress and closest approach.
 
     Parameters
@@ -424,6 +609,11 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     spacing : float, optional
         Point spacing of the resolved grid in units of delta (default
         `RESOLVED_SPACING` = 1).
+    method : {"two_level", "direct"}
+        How the resolved grid's pairs are found: through a coarse grid
+        (`_steric_two_level`, the default) or by a cell list over all fine
+        points (`_steric_point_forces`, the reference).  Same pairs, same
+        sum up to the order of additions.
     max_cells : int, optional
         Cap on the number of cells of the cell list (default
         ``max(8 n_points, 2^20)``, a few MB).  Coarser cells give the same
@@ -456,6 +646,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     eps0 = float(eps0)
     if not math.isfinite(eps0) or eps0 < 0:
         raise ValueError(f"eps0 must be finite and >= 0, got {eps0!r}")
+    if method not in ("two_level", "direct"):
+        raise ValueError(f"method must be 'two_level' or 'direct', got {method!r}")
     r_cut = steric_cutoff(delta)
     if box < r_cut * math.sqrt(1.0 + g * g):
         raise ValueError(f"box {box} is smaller than the steric cell width "
@@ -466,13 +658,18 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     E_up, w_pts = steric_grid(discretisation, delta, grid, spacing)
     E_up = np.ascontiguousarray(E_up, dtype=np.float64)
     n_up = E_up.shape[0]
+    if max_cells is None:
+        max_cells = max(8 * nf * n_up, 1 << 20)
+    elif int(max_cells) < 1:
+        raise ValueError(f"max_cells must be >= 1, got {max_cells!r}")
+    if grid == "resolved" and method == "two_level":
+        res = _two_level(X, E_up, w_pts, discretisation.length, grp, ng, box, g,
+                         eps0 / radius ** 2, delta, r_cut, int(max_cells))
+        if res is not None:
+            return res
     Y = np.ascontiguousarray(np.matmul(E_up, X).reshape(nf * n_up, 3))
     point_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_up)
     point_weight = np.ascontiguousarray(np.tile(w_pts, nf), dtype=np.float64)
-    if max_cells is None:
-        max_cells = max(8 * len(Y), 1 << 20)
-    elif int(max_cells) < 1:
-        raise ValueError(f"max_cells must be >= 1, got {max_cells!r}")
     f_pts = np.empty_like(Y)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     energy, dmin = _steric_point_forces(Y, point_fibre, point_weight, grp, box, g,
