@@ -11,7 +11,8 @@ from fibrenet.network import Network
 
 
 @pytest.mark.parametrize("field,value", [("k_on", -1.0), ("k_off_s", -0.1), ("kT", -0.3),
-                                         ("box", 0.9)])
+                                         ("box", 0.9), ("steric_eps0", -1.0),
+                                         ("initial_clearance", 0.8)])
 def test_bad_config_names_the_field(tmp_path, field, value):
     cfg = GenerateConfig(n_fibres=5, n_tangent=5)
     setattr(cfg, field, value)
@@ -82,3 +83,57 @@ def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_
         nets.append(net)
     assert nets[0].n_links != nets[1].n_links or not np.array_equal(
         nets[0].link_fibres, nets[1].link_fibres)
+
+
+def test_segment_distances_match_dense_sampling():
+    from fibrenet.generate import segment_distances
+
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, 1, 1001)
+    for k in range(200):
+        a0, a1, b0, b1 = rng.normal(size=(4, 3))
+        if k % 4 == 0:
+            b1 = b0 + 1.7 * (a1 - a0)           # parallel
+        if k % 4 == 1:
+            b1 = b0.copy()                      # a point
+        P = a0 + t[:, None] * (a1 - a0)
+        Q = b0 + t[:, None] * (b1 - b0)
+        sampled = np.linalg.norm(P[:, None] - Q[None], axis=2).min()
+        d = segment_distances(a0, a1, b0, b1)
+        # never above a sampled distance, and within the sampling error
+        assert d <= sampled + 1e-12
+        assert sampled - d < 2e-3 * np.linalg.norm(a1 - a0 + b1 - b0) + 1e-12
+
+
+def test_clear_placement_keeps_every_image_apart_and_fails_clearly():
+    from fibrenet.generate import clear_placement, segment_distances
+
+    rng = np.random.default_rng(1)
+    mids, dirs = clear_placement(60, 1.5, 1.0, 0.05, rng)
+    assert np.allclose(np.linalg.norm(dirs, axis=1), 1.0)
+    shifts = 1.5 * np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1],
+                                        indexing="ij")).reshape(3, -1).T
+    a0, a1 = mids - 0.5 * dirs, mids + 0.5 * dirs
+    i, j = np.triu_indices(60, 1)
+    d = segment_distances(a0[i][:, None], a1[i][:, None], a0[j][:, None] + shifts,
+                          a1[j][:, None] + shifts)
+    assert d.min() >= 0.05
+    with pytest.raises(ValueError, match="initial_clearance"):
+        clear_placement(200, 1.5, 1.0, 0.5, rng, max_tries=50)
+
+
+def test_construction_with_sterics_records_the_closest_approach(tmp_path):
+    cfg = GenerateConfig(n_fibres=12, box=1.1, n_tangent=5, dt=1e-4, t_min=0.0, t_max=0.003,
+                         sample_interval=0.001, window=0.002, steric_eps0=0.1,
+                         steric_delta=0.02, initial_clearance=0.02)
+    net, hist = generate_network(cfg, seed=2, out=tmp_path / "net.nc")
+    md = hist["min_distance"].values
+    assert len(md) == 3
+    # placed >= 0.02 apart; the search sees pairs out to r_c = 0.08
+    assert np.isfinite(md).any()
+    assert net.attrs["construction_min_distance"] == pytest.approx(np.min(md))
+    assert net.attrs["construction_steric_eps0"] == 0.1
+    off = generate_network(GenerateConfig(n_fibres=12, box=1.1, n_tangent=5, dt=1e-4,
+                                          t_min=0.0, t_max=0.002, sample_interval=0.001,
+                                          window=0.002), seed=2)[1]
+    assert np.isinf(off["min_distance"].values).all()

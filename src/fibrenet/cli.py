@@ -101,7 +101,9 @@ def _generate(args) -> int:
         crosslink_stiffness=args.crosslink_stiffness, rest_length=args.rest_length, dt=args.dt,
         t_min=args.t_min, t_max=args.t_max, window=args.window, tolerance=args.tolerance,
         finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility,
-        site_model=args.site_model, max_links_per_site=args.max_links_per_site)
+        site_model=args.site_model, max_links_per_site=args.max_links_per_site,
+        steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
+        initial_clearance=args.initial_clearance)
     generate_network(cfg, args.seed, out=args.out,
                      provenance_attrs=provenance(config=vars(args) | {"func": None},
                                                  seed=args.seed))
@@ -228,6 +230,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="linker occupancy per binding site (see fibrenet.kinetics)")
     g.add_argument("--max-links-per-site", type=int, default=3,
                    help="with one_link_per_pair: cap on links per site (0: unlimited)")
+    g.add_argument("--steric-eps0", type=float, default=0.0,
+                   help="steric strength during construction (0: off)")
+    g.add_argument("--steric-delta", type=float, default=0.0,
+                   help="steric kernel width (0: the fibre radius)")
+    g.add_argument("--initial-clearance", type=float, default=0.0,
+                   help="place the initial straight fibres at least this far apart "
+                        "(0: plain uniform placement)")
     g.add_argument("--unvalidated-brownian", action="store_true",
                    help="allow --brownian-mobility slender_body (measured biased)")
     g.set_defaults(func=_generate)

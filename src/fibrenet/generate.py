@@ -59,6 +59,7 @@ import numpy as np
 from .brownian import BrownianFibres
 from .core.chebyshev import discretisation
 from .core.links import _link_forces
+from .core.sterics import steric_forces
 from .kinetics import LinkerKinetics, OneLinkPerPairKinetics, OneLinkPerSiteKinetics
 
 #: linker site models (see fibrenet.kinetics)
@@ -68,7 +69,8 @@ from .network import Network
 from .percolation import percolation
 from .simulation import Mobility, straight_fibres
 
-__all__ = ["GenerateConfig", "generate_network", "history_path"]
+__all__ = ["GenerateConfig", "generate_network", "history_path", "clear_placement",
+           "segment_distances"]
 
 log = logging.getLogger(__name__)
 
@@ -109,6 +111,13 @@ class GenerateConfig:
     site_model: str = "one_link_per_pair"
     #: with site_model one_link_per_pair: cap on links per site (0: unlimited)
     max_links_per_site: int = 3
+    #: steric strength eps0 during construction (0: off, the default; MODEL.md
+    #: s.6, `core.sterics`, resolved grid); delta = steric_delta or the radius
+    steric_eps0: float = 0.0
+    steric_delta: float = 0.0
+    #: initial placement: no two straight fibres closer than this (0: plain
+    #: uniform placement, the default; > 0: random sequential addition)
+    initial_clearance: float = 0.0
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -132,6 +141,10 @@ class GenerateConfig:
                      "tolerance", "sample_interval"):
             real(name, 0.0, strict=True)
         real("t_min", 0.0)
+        for name in ("steric_eps0", "steric_delta", "initial_clearance"):
+            real(name, 0.0)
+        if self.initial_clearance >= 0.5 * self.box:
+            raise ValueError(f"initial_clearance ({self.initial_clearance}) must be below box/2")
         real("t_max", 0.0, strict=True)
         real("delta", 0.0)
         from .brownian import MOBILITY_MODELS
@@ -202,6 +215,66 @@ def _steady(times, doubles, ree, cfg):
     return bool(links_ok and ree_ok)
 
 
+def segment_distances(a0, a1, b0, b1):
+    """Closest distance between segments [a0, a1] and [b0, b1] (broadcast over
+    leading axes; the clamped closest-point solution, exact for parallel and
+    degenerate segments too)."""
+    u = a1 - a0
+    v = b1 - b0
+    w = a0 - b0
+    a = np.einsum("...i,...i", u, u)
+    b = np.einsum("...i,...i", u, v)
+    c = np.einsum("...i,...i", v, v)
+    d = np.einsum("...i,...i", u, w)
+    e = np.einsum("...i,...i", v, w)
+    den = a * c - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # parallel segments: any s will do, take 0; segment b a point: s for it
+        sc = np.where(den > 1e-14 * a * c, (b * e - c * d) / den, 0.0)
+        sc = np.where(c > 0, sc, np.where(a > 0, -d / np.where(a > 0, a, 1.0), 0.0))
+    sc = np.clip(sc, 0.0, 1.0)
+    # best t for that s; where t had to be clamped, the best s for that t
+    # (Ericson, Real-Time Collision Detection, 5.1.9)
+    t_free = np.where(c > 0, (b * sc + e) / np.where(c > 0, c, 1.0), 0.0)
+    tc = np.clip(t_free, 0.0, 1.0)
+    s_for_t = np.clip(np.where(a > 0, (b * tc - d) / np.where(a > 0, a, 1.0), 0.0), 0.0, 1.0)
+    sc = np.where(t_free == tc, sc, s_for_t)
+    diff = w + sc[..., None] * u - tc[..., None] * v
+    return np.linalg.norm(diff, axis=-1)
+
+
+def clear_placement(n_fibres, box, length, clearance, rng, max_tries=10000):
+    """Straight fibres placed one by one, uniform midpoints and isotropic
+    directions, rejecting a candidate that comes within ``clearance`` of a
+    placed fibre or any periodic image (random sequential addition).
+
+    Returns (midpoints (n, 3), unit directions (n, 3)).  Raises ValueError if
+    a fibre cannot be placed in ``max_tries`` candidates (too dense).
+    """
+    mids = np.empty((n_fibres, 3))
+    dirs = np.empty((n_fibres, 3))
+    shifts = box * np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1],
+                                        indexing="ij")).reshape(3, -1).T     # (27, 3)
+    for i in range(n_fibres):
+        for _ in range(max_tries):
+            m = rng.uniform(0.0, box, 3)
+            d = rng.standard_normal(3)
+            d /= np.linalg.norm(d)
+            if i == 0:
+                break
+            a0, a1 = m - 0.5 * length * d, m + 0.5 * length * d
+            # every placed fibre, every image of it
+            b0 = (mids[:i] - 0.5 * length * dirs[:i])[:, None, :] + shifts[None]
+            b1 = (mids[:i] + 0.5 * length * dirs[:i])[:, None, :] + shifts[None]
+            if segment_distances(a0, a1, b0, b1).min() >= clearance:
+                break
+        else:
+            raise ValueError(f"initial_clearance: could not place fibre {i} of {n_fibres} "
+                             f"{clearance} clear of the others in {max_tries} tries")
+        mids[i], dirs[i] = m, d
+    return mids, dirs
+
+
 def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: float = 30.0,
                      provenance_attrs: dict | None = None):
     """Build a network by Brownian dynamics with dynamic cross-linking.
@@ -235,8 +308,11 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     s_init, s_noise, s_kin = ss.spawn(3)
     rng = np.random.default_rng(s_init)
     nf, L = cfg.n_fibres, cfg.box
-    mid = rng.uniform(0.0, L, size=(nf, 3))
-    dirs = rng.standard_normal(size=(nf, 3))
+    if cfg.initial_clearance > 0.0:
+        mid, dirs = clear_placement(nf, L, cfg.length, cfg.initial_clearance, rng)
+    else:
+        mid = rng.uniform(0.0, L, size=(nf, 3))
+        dirs = rng.standard_normal(size=(nf, 3))
     X = straight_fibres(mid, dirs, cfg.n_tangent, cfg.length)
     disc = discretisation(cfg.n_tangent, cfg.n_uniform, cfg.length)
     bf = BrownianFibres(X, kT=cfg.kT, radius=cfg.radius, bending_stiffness=cfg.bending_stiffness,
@@ -254,10 +330,14 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     groups = np.zeros(nf, dtype=np.int64)
     stress = np.zeros((1, 3, 3))
     links = kin.links()
+    steric_delta = cfg.steric_delta or cfg.radius
+    closest = np.inf        # closest approach of two fibres since the last sample
+    closest_all = np.inf
     sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
     n_max = int(math.ceil(cfg.t_max / cfg.dt - 1e-9))
     hist = {k: [] for k in ("time", "empty_sites", "single", "double", "end_to_end",
-                            "wraps_x", "wraps_y", "wraps_z", "spanning_cluster_size")}
+                            "wraps_x", "wraps_y", "wraps_z", "spanning_cluster_size",
+                            "min_distance")}
     steady = False
     wall0 = last = _time.perf_counter()
     step = 0
@@ -268,6 +348,10 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             forces = np.zeros_like(Xn)
             _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
                          cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
+        if cfg.steric_eps0 > 0.0:
+            st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta)
+            forces = st.forces if forces is None else forces + st.forces
+            closest = min(closest, st.min_distance)
         bf.step(forces)
         step += 1
         Xn = bf.positions
@@ -287,8 +371,11 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                          ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
                          ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]),
                          ("wraps_z", p.wraps[2]),
-                         ("spanning_cluster_size", p.spanning_cluster_size)):
+                         ("spanning_cluster_size", p.spanning_cluster_size),
+                         ("min_distance", closest)):
                 hist[k].append(v)
+            closest_all = min(closest_all, closest)
+            closest = np.inf
             if bool(np.all(p.wraps)) and _steady(np.array(hist["time"]), hist["double"],
                                                  hist["end_to_end"], cfg):
                 steady = True
@@ -315,6 +402,12 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "crosslink_stiffness": cfg.crosslink_stiffness, "construction_dt": cfg.dt,
         "brownian_mobility_model": cfg.mobility_model, "linker_site_model": cfg.site_model,
         "max_links_per_site": int(cfg.max_links_per_site),
+        "construction_steric_eps0": cfg.steric_eps0,
+        "construction_steric_delta": steric_delta if cfg.steric_eps0 > 0 else 0.0,
+        "initial_clearance": cfg.initial_clearance,
+        # closest approach of two fibres seen by the steric search during the
+        # construction (inf: sterics off, or no pair within the cut-off)
+        "construction_min_distance": float(min(closest_all, closest)),
         "percolates_xyz": int(bool(hist["wraps_x"][-1] and hist["wraps_y"][-1]
                                    and hist["wraps_z"][-1])) if hist["time"] else 0,
     })
@@ -326,12 +419,15 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                   radius=cfg.radius, n_tangent=cfg.n_tangent, n_uniform=cfg.n_uniform,
                   attrs=attrs)
     ds = xr.Dataset(
-        {k: ("time", np.asarray(v, dtype=np.int64 if k not in ("time", "end_to_end") else float))
+        {k: ("time", np.asarray(v, dtype=float if k in ("time", "end_to_end", "min_distance")
+                                else np.int64))
          for k, v in hist.items() if k != "time"},
         coords={"time": ("time", np.asarray(hist["time"], dtype=float), {"units": "1/f"})})
     ds["end_to_end"].attrs["long_name"] = "mean fibre end-to-end distance"
     ds["double"].attrs["long_name"] = "doubly bound links"
     ds["single"].attrs["long_name"] = "singly bound linkers"
+    ds["min_distance"].attrs["long_name"] = ("closest approach of two fibres since the last "
+                                             "sample (steric search; inf if sterics off)")
     ds.attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in asdict(cfg).items()})
     ds.attrs.update({"seed": int(seed), "steady": int(steady),
                      "steady_criterion": "window halves: |d links| <= max(1, tol*mean), "
