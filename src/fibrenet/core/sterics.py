@@ -204,114 +204,18 @@ def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
     ordered pair supplies the other halves, so no point ever writes to
     another point's accumulator.
     """
-    n_pts = Y.shape[0]
-    g = strain
-    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Y, box, g, r_cut, max_cells)
-
-    inv_vol = 1.0 / (box * box * box)
-    inv_s = 1.0 / (delta * math.sqrt(2.0))
-    dprefactor = prefactor * math.sqrt(2.0 / math.pi) / delta
-    e_cut = math.erfc(r_cut * inv_s)
-    rc2 = r_cut * r_cut
-    inv_2d2 = 0.5 / (delta * delta)
-    energy = 0.0
-    min_d2 = np.inf
-
-    for P in range(n_pts):
-        c = cell_of[P]
-        c2 = c % nc2
-        c1 = (c // nc2) % nc1
-        c0 = c // (nc1 * nc2)
-        fP = point_fibre[P]
-        wP = point_weight[P]
-        gP = fibre_group[fP]
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        s00 = 0.0
-        s01 = 0.0
-        s02 = 0.0
-        s10 = 0.0
-        s11 = 0.0
-        s12 = 0.0
-        s20 = 0.0
-        s21 = 0.0
-        s22 = 0.0
-        for o0 in range(-1, 2):
-            t0 = c0 + o0
-            i0 = t0 // nc0          # image of the neighbour cell (floor division)
-            t0 -= i0 * nc0
-            for o1 in range(-1, 2):
-                t1 = c1 + o1
-                i1 = t1 // nc1
-                t1 -= i1 * nc1
-                for o2 in range(-1, 2):
-                    t2 = c2 + o2
-                    i2 = t2 // nc2
-                    t2 -= i2 * nc2
-                    cn = (t0 * nc1 + t1) * nc2 + t2
-                    for idx in range(start[cn], start[cn + 1]):
-                        Q = order[idx]
-                        # unwrapped separation is Y_P - (Y_Q + L m) with
-                        # m = i + M_P - M_Q; m = 0 on one fibre is itself
-                        if (point_fibre[Q] == fP and i0 + M[P, 0] == M[Q, 0]
-                                and i1 + M[P, 1] == M[Q, 1] and i2 + M[P, 2] == M[Q, 2]):
-                            continue
-                        # deforming separation P - (Q + L i), then lab frame
-                        du = W[P, 0] - (W[Q, 0] + box * i0)
-                        dy = W[P, 1] - (W[Q, 1] + box * i1)
-                        dz = W[P, 2] - (W[Q, 2] + box * i2)
-                        dx = du + g * dy
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if r2 >= rc2:
-                            continue
-                        if r2 < min_d2:
-                            min_d2 = r2
-                        r = math.sqrt(r2)
-                        ww = wP * point_weight[Q]
-                        energy += 0.5 * prefactor * (math.erfc(r * inv_s) - e_cut) * ww
-                        if r > 0.0:
-                            # -de/dr = dprefactor exp(-r^2 / 2 delta^2) > 0: repulsive
-                            c_f = dprefactor * math.exp(-r2 * inv_2d2) * ww / r
-                        else:
-                            c_f = 0.0
-                        gx = c_f * dx
-                        gy = c_f * dy
-                        gz = c_f * dz
-                        fx += gx
-                        fy += gy
-                        fz += gz
-                        s00 += dx * gx
-                        s01 += dx * gy
-                        s02 += dx * gz
-                        s10 += dy * gx
-                        s11 += dy * gy
-                        s12 += dy * gz
-                        s20 += dz * gx
-                        s21 += dz * gy
-                        s22 += dz * gz
-        force_out[P, 0] = fx
-        force_out[P, 1] = fy
-        force_out[P, 2] = fz
-        # half of each pair's stress -(1/V) r F^T goes to P's group here
-        h = -0.5 * inv_vol
-        stress_out[gP, 0, 0] += h * s00
-        stress_out[gP, 0, 1] += h * s01
-        stress_out[gP, 0, 2] += h * s02
-        stress_out[gP, 1, 0] += h * s10
-        stress_out[gP, 1, 1] += h * s11
-        stress_out[gP, 1, 2] += h * s12
-        stress_out[gP, 2, 0] += h * s20
-        stress_out[gP, 2, 1] += h * s21
-        stress_out[gP, 2, 2] += h * s22
-    return energy, math.sqrt(min_d2)
+    # every point its own coarse point: the two-level search at cut-off r_c
+    owner_start = np.arange(Y.shape[0] + 1)
+    return _steric_two_level(Y, point_fibre, Y, point_weight, owner_start, fibre_group, box,
+                             strain, prefactor, delta, r_cut, r_cut, max_cells, force_out,
+                             stress_out)
 
 
 @njit(cache=True)
 def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
                       strain, prefactor, delta, r_cut, coarse_cut, max_cells, force_out,
                       stress_out):
-    """The resolved-grid sum of `_steric_point_forces`, found through a coarse grid.
+    """Steric forces on fine points, their pairs found through coarse points.
 
     Each fine point belongs to one coarse point (the nearest along its fibre):
     the fine points of coarse point P are ``fine_start[P] <= p <
@@ -324,9 +228,10 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     assignment is a partition): the sum is the same as over all fine pairs,
     at the cost of the coarse search plus the few close coarse pairs.
 
-    As in `_steric_point_forces`, every ordered coarse pair (P, Q, image) is
-    visited and P's fine points take half the energy, their own forces and
-    half the stress: serial, every fine point writes only its own force.
+    Every ordered coarse pair (P, Q, image) is visited and P's fine points
+    take half the pair energy, their own forces and half the pair stress (to
+    P's group); the reverse ordered pair supplies the other halves.  Serial,
+    and every fine point writes only its own force: bitwise deterministic.
     ``force_out`` (n_fine, 3) is overwritten.  Returns (energy, min distance).
     """
     n_c = Yc.shape[0]
