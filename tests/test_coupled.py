@@ -54,7 +54,8 @@ def test_pcg_solves_the_coupled_system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        _coupled_matvec(sim._A, lk.fibres, sim._hess, sim._J, e, sim.dt, y)
+        _coupled_matvec(sim._A, lk.fibres, sim._hess, sim._J, e, sim.dt, sim._end_start,
+                        sim._ends, np.empty((lk.fibres.shape[0], 3)), y)
         M[:, col] = y.ravel()
     assert np.abs(M - M.T).max() < 1e-10 * np.abs(M).max()
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0

@@ -21,8 +21,8 @@ import xarray as xr
 from . import __version__
 from .core.chebyshev import Discretisation, discretisation
 from .core.mobility import local_drag_coefficient
-from .core.coupled import (build_preconditioner, implicit_link_correction, pcg,
-                           site_jacobians)
+from .core.coupled import (build_preconditioner, implicit_link_correction,
+                           link_ends_by_fibre, pcg, site_jacobians)
 from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
                          _linearised_link_forces, as_links, validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
@@ -337,6 +337,7 @@ class Simulation:
             self._P = np.zeros((n, na, na))
             self._hess = np.zeros((self._n_links, 3, 3))
             self._J = np.zeros((self._n_links, 2, 3, na))
+            self._end_start, self._ends = link_ends_by_fibre(self.links.fibres, n)
             self._RuChi = np.ascontiguousarray(self.disc.R_uniform @ self.disc.chi)
         self.solver_iterations = 0
         self.solver_solves = 0
@@ -630,16 +631,17 @@ class Simulation:
         link Hessian blocks already in ``self._hess``."""
         lk = self.links
         site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, self._J)
-        bad = build_preconditioner(self._A, lk.fibres, self._hess, self._J, coupling_dt,
-                                   self._P)
+        bad = build_preconditioner(self._A, self._hess, self._J, coupling_dt,
+                                   self._end_start, self._ends, self._P)
         if bad >= 0:
             raise FibreBlowUp(self.step_count, t0, bad, "preconditioner block not positive "
                                                         "definite")
         # warm start: the previous step's alpha (the first step: block-Jacobi)
         if self.step_count == 0 or not np.all(np.isfinite(self._alpha)):
             self._alpha[:] = 0.0
-        its, res = pcg(self._A, lk.fibres, self._hess, self._J, self._rhs, coupling_dt,
-                       self._P, self._alpha, self.solver_rtol, self.solver_max_iter)
+        its, res = pcg(self._A, lk.fibres, self._hess, self._J, self._end_start, self._ends,
+                       self._rhs, coupling_dt, self._P, self._alpha, self.solver_rtol,
+                       self.solver_max_iter)
         if its < 0:
             raise FibreBlowUp(self.step_count, t0, -1,
                               f"coupled link solve did not converge: relative residual "

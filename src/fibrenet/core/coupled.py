@@ -40,7 +40,7 @@ def _kc(c, n_tan):
     return c // 2 if c < 2 * n_tan else n_tan
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
 def site_jacobians(link_fibres, link_sites, RuChi, V, n_tan, J):
     """``J[l, e] = J_le`` (3 x n_alpha): fibre e's kinematic unknowns -> site velocity.
 
@@ -49,7 +49,7 @@ def site_jacobians(link_fibres, link_sites, RuChi, V, n_tan, J):
     contiguous rows instead of re-gathering them.
     """
     na = V.shape[1]
-    for l in range(link_fibres.shape[0]):
+    for l in prange(link_fibres.shape[0]):
         for e in range(2):
             f = link_fibres[l, e]
             p = link_sites[l, e]
@@ -79,7 +79,28 @@ def _add_site_force(Jle, g, scale, y):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
-def _block_matvec(A, x, y):
+def _link_site_forces(link_fibres, hess, J, x, g):
+    """g_l = h_l (J_li x_i - J_lj x_j) for every link (parallel over links)."""
+    for l in prange(link_fibres.shape[0]):
+        vi = np.empty(3)
+        vj = np.empty(3)
+        _site_velocity(J[l, 0], x[link_fibres[l, 0]], vi)
+        _site_velocity(J[l, 1], x[link_fibres[l, 1]], vj)
+        for a in range(3):
+            g[l, a] = (hess[l, a, 0] * (vi[0] - vj[0]) + hess[l, a, 1] * (vi[1] - vj[1])
+                       + hess[l, a, 2] * (vi[2] - vj[2]))
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
+def _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, y):
+    """y = A x + dt sum_l B_l^T h_l B_l x.
+
+    The link forces g (nl, 3, scratch) first, parallel over links; then per
+    fibre (parallel) its block product plus ``+-dt J_le^T g_l`` over its link
+    ends in link order (`link_ends_by_fibre`): a fixed order of additions
+    for every fibre, whatever the thread count.
+    """
+    _link_site_forces(link_fibres, hess, J, x, g)
     nf, na = x.shape
     for f in prange(nf):
         for c in range(na):
@@ -87,51 +108,45 @@ def _block_matvec(A, x, y):
             for c2 in range(na):
                 acc += A[f, c, c2] * x[f, c2]
             y[f, c] = acc
+        for k in range(end_start[f], end_start[f + 1]):
+            l = ends[k] // 2
+            e = ends[k] % 2
+            _add_site_force(J[l, e], g[l], dt if e == 0 else -dt, y[f])
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _link_matvec(link_fibres, hess, J, x, dt, y):
-    """y += dt sum_l B_l^T h_l B_l x (serial: fixed scatter order)."""
-    vi = np.empty(3)
-    vj = np.empty(3)
-    g = np.empty(3)
-    for l in range(link_fibres.shape[0]):
-        i = link_fibres[l, 0]
-        j = link_fibres[l, 1]
-        _site_velocity(J[l, 0], x[i], vi)
-        _site_velocity(J[l, 1], x[j], vj)
-        for a in range(3):
-            g[a] = (hess[l, a, 0] * (vi[0] - vj[0]) + hess[l, a, 1] * (vi[1] - vj[1])
-                    + hess[l, a, 2] * (vi[2] - vj[2]))
-        _add_site_force(J[l, 0], g, dt, y[i])
-        _add_site_force(J[l, 1], g, -dt, y[j])
+def link_ends_by_fibre(link_fibres, n_fibres):
+    """CSR list of the link ends at each fibre: ends ``2 l + e`` of fibre f are
+    ``ends[start[f]:start[f + 1]]``, in increasing order (so a fibre's
+    updates are added in link order, as a serial loop over links would)."""
+    lf = np.asarray(link_fibres, dtype=np.int64).reshape(-1)      # [l0e0, l0e1, l1e0, ...]
+    order = np.argsort(lf, kind="stable")
+    start = np.zeros(n_fibres + 1, dtype=np.int64)
+    start[1:] = np.cumsum(np.bincount(lf, minlength=n_fibres))
+    return start, order.astype(np.int64)
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _coupled_matvec(A, link_fibres, hess, J, x, dt, y):
-    _block_matvec(A, x, y)
-    _link_matvec(link_fibres, hess, J, x, dt, y)
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def build_preconditioner(A, link_fibres, hess, J, dt, P):
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
+def build_preconditioner(A, hess, J, dt, end_start, ends, P):
     """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
 
-    Per link end the rank-3 update ``J^T (dt h J)`` is accumulated in the upper
-    triangle, whose rows are contiguous (the inner loop vectorises: 1.8 ms
-    against 3.2 ms for the column-wise lower-triangle loop at 300 fibres and
-    1283 links), then mirrored into the lower triangle the Cholesky reads.
-    ``J`` holds the site Jacobians of `site_jacobians`.
+    Parallel over fibres: fibre f adds the rank-3 updates ``J^T (dt h J)`` of
+    its link ends (`link_ends_by_fibre`) in link order, so the result does
+    not depend on the thread count.  The update goes into the upper
+    triangle, whose rows are contiguous (the inner loop vectorises), then is
+    mirrored into the lower triangle the Cholesky reads.  ``J`` holds the
+    site Jacobians of `site_jacobians`.
 
     Returns the index of a fibre whose block is not positive definite, or -1.
     """
     nf, na, _ = A.shape
-    P[:, :, :] = A
-    HJ = np.empty((3, na))
-    for l in range(link_fibres.shape[0]):
-        for e in range(2):
-            f = link_fibres[l, e]
-            Jrow = J[l, e]
+    ok = np.ones(nf, dtype=np.bool_)
+    for f in prange(nf):
+        Pf = P[f]
+        Pf[:, :] = A[f]
+        HJ = np.empty((3, na))
+        for k in range(end_start[f], end_start[f + 1]):
+            l = ends[k] // 2
+            Jrow = J[l, ends[k] % 2]
             for a in range(3):
                 for c in range(na):
                     HJ[a, c] = dt * (hess[l, a, 0] * Jrow[0, c] + hess[l, a, 1] * Jrow[1, c]
@@ -141,24 +156,11 @@ def build_preconditioner(A, link_fibres, hess, J, dt, P):
                 j1 = Jrow[1, c]
                 j2 = Jrow[2, c]
                 for c2 in range(c, na):
-                    P[f, c, c2] += j0 * HJ[0, c2] + j1 * HJ[1, c2] + j2 * HJ[2, c2]
-    for f in range(nf):
+                    Pf[c, c2] += j0 * HJ[0, c2] + j1 * HJ[1, c2] + j2 * HJ[2, c2]
         for c in range(na):
             for c2 in range(c + 1, na):
-                P[f, c2, c] = P[f, c, c2]
-    return _factorise_blocks(P)
-
-
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
-def _factorise_blocks(P):
-    """Cholesky-factorise every block in place (parallel over fibres).
-
-    Returns the lowest index of a block that is not positive definite, or -1.
-    """
-    nf, na, _ = P.shape
-    ok = np.ones(nf, dtype=np.bool_)
-    for f in prange(nf):
-        ok[f] = cholesky_inplace(P[f], na)
+                Pf[c2, c] = Pf[c, c2]
+        ok[f] = cholesky_inplace(Pf, na)
     for f in range(nf):
         if not ok[f]:
             return f
@@ -187,18 +189,19 @@ def _dot(a, b):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def pcg(A, link_fibres, hess, J, rhs, dt, P, x, rtol, max_iter):
+def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter):
     """Preconditioned CG for the coupled system; x holds the initial guess.
 
     Returns (iterations, relative residual).  The preconditioner P must be
     factorised by `build_preconditioner`; J holds the site Jacobians.
     """
     nf, na = rhs.shape
+    g = np.empty((link_fibres.shape[0], 3))
     r = np.empty((nf, na))
     z = np.empty((nf, na))
     p = np.empty((nf, na))
     q = np.empty((nf, na))
-    _coupled_matvec(A, link_fibres, hess, J, x, dt, q)
+    _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
     for f in range(nf):
         for c in range(na):
             r[f, c] = rhs[f, c] - q[f, c]
@@ -216,7 +219,7 @@ def pcg(A, link_fibres, hess, J, rhs, dt, P, x, rtol, max_iter):
     it = 0
     while it < max_iter:
         it += 1
-        _coupled_matvec(A, link_fibres, hess, J, p, dt, q)
+        _coupled_matvec(A, link_fibres, hess, J, p, dt, end_start, ends, g, q)
         pq = _dot(p, q)
         if not pq > 0.0:
             return -it, res
