@@ -88,3 +88,27 @@ def test_symmetrised_projection_matches_kron(n):
     ref = G0 + 0.5 * (P + P.T)
     # the kernel adds the same symmetric part to both triangles of G0
     assert np.abs(G - ref).max() < 1e-13 * np.abs(ref).max()
+
+
+def test_non_spd_mobility_is_clamped_in_the_step():
+    """A fat curved fibre (a = 0.05 on an arc of radius 0.3) has a Galerkin
+    mobility with a negative eigenvalue; the step rebuilds it, clamps its
+    spectrum and carries on.  The stored factor is that of the clamped G."""
+    import fibrenet
+    from fibrenet.core.chebyshev import discretisation
+    from fibrenet.core.mobility import galerkin_mobility
+    from fibrenet.core.timestep import CLAMP_FLOOR
+
+    d = discretisation(12)
+    th = d.s_position / 0.3
+    X = np.stack([0.3 * np.cos(th), 0.3 * np.sin(th), 0 * th], 1)
+    G = galerkin_mobility(X, d, 0.05)
+    lam, V = np.linalg.eigh(0.5 * (G + G.T))
+    assert lam.min() < 0
+    sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
+    sim.step()
+    assert sim.clamped_total == np.sum(lam < CLAMP_FLOOR * lam.max())
+    clamped = V @ np.diag(np.maximum(lam, CLAMP_FLOOR * lam.max())) @ V.T
+    L = sim._LG[0]
+    assert np.abs(L @ L.T - clamped).max() < 1e-10 * np.abs(clamped).max()
+    assert np.isfinite(sim.positions).all()

@@ -201,7 +201,6 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
     # result does not depend on the chunking or the thread count)
     n_chunks = (nf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunks):
-        G = np.empty((n3, n3))
         M = np.empty((n3, n3))
         work = np.empty((n3, n3))
         Y = np.empty((n3, n_alpha))
@@ -212,32 +211,16 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
             _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                           use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau,
                           bending_tau, T2, Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos,
-                          A_out, rhs_out, LG_out, V_out, status, n_clamped, G, M, work, Y,
+                          A_out, rhs_out, LG_out, V_out, status, n_clamped, M, work, Y,
                           HH, wab)
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
-                  use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
-                  Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, A_out, rhs_out, LG_out, V_out,
-                  status, n_clamped, G, M, work, Y, HH, wab):
-    """One fibre of `assemble_fibres_at` (G, M, work, Y, wab: scratch, overwritten;
-    HH: the fixed node-pair products of `_pair_products`)."""
-    n_pos = chi.shape[0]
+def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
+                       coef_aniso, D, Q, s_pos, HH, wab, M, work, G):
+    """Overwrite G with fibre f's Galerkin mobility: local drag (+ finite part)."""
+    n_pos = X.shape[0]
     n_tan = n_pos - 1
-    n3 = 3 * n_pos
-    n_alpha = 2 * n_tan + 3
-    X = np.empty((n_pos, 3))
-    _positions(tau[f], xmp[f], chi, X)
-    # tangents on the upsampled grid
-    tau_up = np.empty((Tup.shape[0], 3))
-    for q in range(Tup.shape[0]):
-        for a in range(3):
-            acc = 0.0
-            for k in range(n_tan):
-                acc += Tup[q, k] * tau[f, k, a]
-            tau_up[q, a] = acc
-    # --- mobility in Galerkin form: G (3(N+1) square, SPD)
     G[:, :] = 0.0
     _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab)
     if use_finite_part:
@@ -257,10 +240,37 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                 xss[j, a] = acc
         _finite_part_collocation(M, X, tau_pos, xss, s_pos, D, Q, inv8pimu)
         _add_symmetrised_projection(G, W, M, work)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
+                  use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
+                  Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, A_out, rhs_out, LG_out, V_out,
+                  status, n_clamped, M, work, Y, HH, wab):
+    """One fibre of `assemble_fibres_at` (M, work, Y, wab: scratch, overwritten;
+    HH: the fixed node-pair products of `_pair_products`)."""
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    n3 = 3 * n_pos
+    n_alpha = 2 * n_tan + 3
+    X = np.empty((n_pos, 3))
+    _positions(tau[f], xmp[f], chi, X)
+    # tangents on the upsampled grid
+    tau_up = np.empty((Tup.shape[0], 3))
+    for q in range(Tup.shape[0]):
+        for a in range(3):
+            acc = 0.0
+            for k in range(n_tan):
+                acc += Tup[q, k] * tau[f, k, a]
+            tau_up[q, a] = acc
+    # --- mobility in Galerkin form: G (3(N+1) square, SPD), built in place of
+    # its Cholesky factor (no copy); rebuilt only if the factorisation fails
     L = LG_out[f]
-    L[:, :] = G
+    _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
+                       coef_aniso, D, Q, s_pos, HH, wab, M, work, L)
     if not cholesky_inplace(L, n3):
-        L[:, :] = G
+        _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
+                           coef_aniso, D, Q, s_pos, HH, wab, M, work, L)
         n_clamped[f] = clamp_spd(L, n3, CLAMP_FLOOR)
         if not cholesky_inplace(L, n3):
             status[f] = STATUS_SOLVE_FAILED
@@ -306,15 +316,19 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
         z[3 * j + 1] = a1
         z[3 * j + 2] = a2
     forward_vec(L, z, n3)
+    rhs = rhs_out[f]
     for c in range(n_alpha):
         k = _node_basis(c, n_tan)
         acc = 0.0
         for j in range(n_pos):
             acc += chi[j, k] * (force[j, 0] * V[c, 0] + force[j, 1] * V[c, 1]
                                 + force[j, 2] * V[c, 2])
-        for r in range(n3):
-            acc += Y[r, c] * z[r]
-        rhs_out[f, c] = acc
+        rhs[c] = acc
+    # + Y^T z, row by row (contiguous rows of Y)
+    for r in range(n3):
+        zr = z[r]
+        for c in range(n_alpha):
+            rhs[c] += Y[r, c] * zr
 
 
 @njit(cache=True, inline="always")
