@@ -202,11 +202,20 @@ def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
     M (3(N+1) square) is overwritten.
     """
     n = X.shape[0]
-    for r in range(3 * n):
-        for c in range(3 * n):
-            M[r, c] = 0.0
+    # every entry is assigned once (no zeroing pass): block (j, k != j) is
+    # the kernel term plus the D term of the limit, block (j, j) the limit;
+    # the sums are formed in the same order as accumulating into zeros
     for j in range(n):
-        tj0, tj1, tj2 = tau_pos[j, 0], tau_pos[j, 1], tau_pos[j, 2]
+        t0, t1, t2 = tau_pos[j, 0], tau_pos[j, 1], tau_pos[j, 2]
+        qjj = Q[j, j]
+        qi = qjj * inv8pimu
+        # (I + tau tau^T) at s_j, times Q_jj / (8 pi mu)
+        i00 = (t0 * t0 + 1.0)
+        i01 = t0 * t1
+        i02 = t0 * t2
+        i11 = (t1 * t1 + 1.0)
+        i12 = t1 * t2
+        i22 = (t2 * t2 + 1.0)
         diag_sum = 0.0
         for k in range(n):
             if k == j:
@@ -222,25 +231,29 @@ def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
             R0 /= rr
             R1 /= rr
             R2 /= rr
-            Rv = (R0, R1, R2)
-            for a in range(3):
-                for b in range(3):
-                    v = Rv[a] * Rv[b]
-                    if a == b:
-                        v += 1.0
-                    M[3 * j + a, 3 * k + b] += scale * v
-        tv = (tj0, tj1, tj2)
+            dq = qjj * D[j, k]
+            r0 = 3 * j
+            c0 = 3 * k
+            M[r0, c0] = scale * (R0 * R0 + 1.0) + dq * i00 * inv8pimu
+            M[r0, c0 + 1] = scale * (R0 * R1) + dq * i01 * inv8pimu
+            M[r0, c0 + 2] = scale * (R0 * R2) + dq * i02 * inv8pimu
+            M[r0 + 1, c0] = scale * (R1 * R0) + dq * i01 * inv8pimu
+            M[r0 + 1, c0 + 1] = scale * (R1 * R1 + 1.0) + dq * i11 * inv8pimu
+            M[r0 + 1, c0 + 2] = scale * (R1 * R2) + dq * i12 * inv8pimu
+            M[r0 + 2, c0] = scale * (R2 * R0) + dq * i02 * inv8pimu
+            M[r0 + 2, c0 + 1] = scale * (R2 * R1) + dq * i12 * inv8pimu
+            M[r0 + 2, c0 + 2] = scale * (R2 * R2 + 1.0) + dq * i22 * inv8pimu
+        tv = (t0, t1, t2)
         xv = (xss_pos[j, 0], xss_pos[j, 1], xss_pos[j, 2])
-        qjj = Q[j, j]
+        dqj = qjj * D[j, j]
         for a in range(3):
             for b in range(3):
                 itt = tv[a] * tv[b]
                 if a == b:
                     itt += 1.0
-                M[3 * j + a, 3 * j + b] += (-diag_sum * itt
-                                            + 0.5 * qjj * (tv[a] * xv[b] + xv[a] * tv[b])) * inv8pimu
-                for m in range(n):
-                    M[3 * j + a, 3 * m + b] += qjj * D[j, m] * itt * inv8pimu
+                M[3 * j + a, 3 * j + b] = ((-diag_sum * itt
+                                            + 0.5 * qjj * (tv[a] * xv[b] + xv[a] * tv[b]))
+                                           * inv8pimu + dqj * itt * inv8pimu)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
