@@ -337,3 +337,12 @@ def test_two_level_search_equals_direct_resolved_sum(strain, delta, max_cells):
 def test_steric_method_rejects_unknown_name():
     with pytest.raises(ValueError, match="method"):
         steric_forces(_pair("crossing", 0.0), DISC, BOX, 0.0, 0.008, 1.0, method="fast")
+
+
+def test_skipping_the_energy_leaves_forces_and_stress_unchanged():
+    X = random_fibres(30, 5, bend=0.1)
+    a = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02)
+    b = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02, energy=False)
+    assert a.energy > 0 and np.isnan(b.energy)
+    assert np.array_equal(a.forces, b.forces) and np.array_equal(a.stress, b.stress)
+    assert a.min_distance == b.min_distance

@@ -349,7 +349,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
                          cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
         if cfg.steric_eps0 > 0.0:
-            st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta)
+            st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
+                               energy=False)
             forces = st.forces if forces is None else forces + st.forces
             closest = min(closest, st.min_distance)
         bf.step(forces)

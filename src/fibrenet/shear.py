@@ -187,7 +187,7 @@ class _Sterics:
     def __call__(self, X, t):
         st = steric_forces(X, self.disc, self.net.box, self.flow.strain(t), self.net.radius,
                            self.cfg.steric_eps0, self.cfg.steric_delta,
-                           groups=self.groups, n_groups=self.n_groups)
+                           groups=self.groups, n_groups=self.n_groups, energy=False)
         self.min_distance = min(self.min_distance, st.min_distance)
         return st.forces, st.stress[:, None]
 

@@ -68,8 +68,8 @@ combination is visited once even with one or two cells per direction,
 which the image bookkeeping makes correct down to a box of side
 ``r_c sqrt(1 + g^2)``.
 
-The kernel is a serial numba loop over points in index order, and every
-point only accumulates its own force: bitwise deterministic.
+The kernel is a serial numba loop over points in index order that visits each
+physical pair once, in a fixed order: bitwise deterministic.
 """
 
 from __future__ import annotations
@@ -199,40 +199,39 @@ def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
     stress_out : float64 (n_groups, 3, 3)
         Stress added to it.
 
-    Every ordered pair (P, Q, image) is visited: P takes half the pair energy,
-    its own force and half the pair stress (to P's group).  The reverse
-    ordered pair supplies the other halves, so no point ever writes to
-    another point's accumulator.
+    Every physical pair is visited once (see `_steric_two_level`).
     """
     # every point its own coarse point: the two-level search at cut-off r_c
     owner_start = np.arange(Y.shape[0] + 1)
     return _steric_two_level(Y, point_fibre, Y, point_weight, owner_start, fibre_group, box,
-                             strain, prefactor, delta, r_cut, r_cut, max_cells, force_out,
-                             stress_out)
+                             strain, prefactor, delta, r_cut, r_cut, max_cells, True,
+                             force_out, stress_out)
 
 
 @njit(cache=True)
 def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
-                      strain, prefactor, delta, r_cut, coarse_cut, max_cells, force_out,
-                      stress_out):
+                      strain, prefactor, delta, r_cut, coarse_cut, max_cells, with_energy,
+                      force_out, stress_out):
     """Steric forces on fine points, their pairs found through coarse points.
 
     Each fine point belongs to one coarse point (the nearest along its fibre):
     the fine points of coarse point P are ``fine_start[P] <= p <
     fine_start[P + 1]`` (fibres stored consecutively).  If two fine points are
     within ``r_cut``, their coarse points are within ``coarse_cut = r_cut +
-    2 d`` (d: the largest arc distance from a fine point to its coarse point;
-    a chord is never longer than its arc).  So a cell list over the coarse
-    points at ``coarse_cut`` finds every coarse pair that can hold a fine pair
-    within ``r_cut``, and each fine pair lies in exactly one coarse pair (the
-    assignment is a partition): the sum is the same as over all fine pairs,
-    at the cost of the coarse search plus the few close coarse pairs.
+    2 d`` (d: the largest distance from a fine point to its coarse point).
+    So a cell list over the coarse points at ``coarse_cut`` finds every
+    coarse pair that can hold a fine pair within ``r_cut``, and each fine
+    pair lies in exactly one coarse pair (the assignment is a partition):
+    the sum is the same as over all fine pairs, at the cost of the coarse
+    search plus the close coarse pairs.
 
-    Every ordered coarse pair (P, Q, image) is visited and P's fine points
-    take half the pair energy, their own forces and half the pair stress (to
-    P's group); the reverse ordered pair supplies the other halves.  Serial,
-    and every fine point writes only its own force: bitwise deterministic.
-    ``force_out`` (n_fine, 3) is overwritten.  Returns (energy, min distance).
+    Each physical coarse pair is visited once: (P, Q, image) with P < Q, or
+    P = Q (a point and its own periodic image) with the image positive in
+    lexicographic order.  Its fine pairs add the full energy, +F to P's fine
+    point and -F to Q's, and half the stress to each fibre's group.  Serial,
+    in a fixed order: bitwise deterministic.  ``force_out`` (n_fine, 3) is
+    overwritten.  Returns (energy, min distance); the energy (an erfc per
+    pair, a third of the kernel's time) only if ``with_energy``, else 0.
     """
     n_c = Yc.shape[0]
     g = strain
@@ -250,6 +249,7 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0
         force_out[p, 2] = 0.0
+    h = -0.5 * inv_vol
     for P in range(n_c):
         c = cell_of[P]
         c2 = c % nc2
@@ -257,15 +257,6 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
         c0 = c // (nc1 * nc2)
         fP = coarse_fibre[P]
         gP = fibre_group[fP]
-        s00 = 0.0
-        s01 = 0.0
-        s02 = 0.0
-        s10 = 0.0
-        s11 = 0.0
-        s12 = 0.0
-        s20 = 0.0
-        s21 = 0.0
-        s22 = 0.0
         for o0 in range(-1, 2):
             t0 = c0 + o0
             i0 = t0 // nc0
@@ -281,9 +272,17 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                     cn = (t0 * nc1 + t1) * nc2 + t2
                     for idx in range(start[cn], start[cn + 1]):
                         Q = order[idx]
-                        if (coarse_fibre[Q] == fP and i0 + M[P, 0] == M[Q, 0]
-                                and i1 + M[P, 1] == M[Q, 1] and i2 + M[P, 2] == M[Q, 2]):
+                        if Q < P:
                             continue
+                        # total image between the unwrapped points
+                        m0 = i0 + M[P, 0] - M[Q, 0]
+                        m1 = i1 + M[P, 1] - M[Q, 1]
+                        m2 = i2 + M[P, 2] - M[Q, 2]
+                        if coarse_fibre[Q] == fP and m0 == 0 and m1 == 0 and m2 == 0:
+                            continue             # a fibre with itself
+                        if Q == P and not (m0 > 0 or (m0 == 0 and (m1 > 0
+                                                                   or (m1 == 0 and m2 > 0)))):
+                            continue             # own image: count +m, not -m
                         du = W[P, 0] - (W[Q, 0] + box * i0)
                         dy = W[P, 1] - (W[Q, 1] + box * i1)
                         dz = W[P, 2] - (W[Q, 2] + box * i2)
@@ -294,6 +293,16 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                         ox = Yc[P, 0] - Yc[Q, 0] - dx
                         oy = Yc[P, 1] - Yc[Q, 1] - dy
                         oz = Yc[P, 2] - Yc[Q, 2] - dz
+                        gQ = fibre_group[coarse_fibre[Q]]
+                        s00 = 0.0
+                        s01 = 0.0
+                        s02 = 0.0
+                        s10 = 0.0
+                        s11 = 0.0
+                        s12 = 0.0
+                        s20 = 0.0
+                        s21 = 0.0
+                        s22 = 0.0
                         for pf in range(fine_start[P], fine_start[P + 1]):
                             wP = fine_weight[pf]
                             fx = 0.0
@@ -310,8 +319,10 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                     min_d2 = r2
                                 r = math.sqrt(r2)
                                 ww = wP * fine_weight[qf]
-                                energy += 0.5 * prefactor * (math.erfc(r * inv_s) - e_cut) * ww
+                                if with_energy:
+                                    energy += prefactor * (math.erfc(r * inv_s) - e_cut) * ww
                                 if r > 0.0:
+                                    # -de/dr > 0: repulsive
                                     c_f = dprefactor * math.exp(-r2 * inv_2d2) * ww / r
                                 else:
                                     c_f = 0.0
@@ -321,6 +332,9 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                 fx += gx
                                 fy += gy
                                 fz += gz
+                                force_out[qf, 0] -= gx
+                                force_out[qf, 1] -= gy
+                                force_out[qf, 2] -= gz
                                 s00 += rx * gx
                                 s01 += rx * gy
                                 s02 += rx * gz
@@ -333,16 +347,17 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                             force_out[pf, 0] += fx
                             force_out[pf, 1] += fy
                             force_out[pf, 2] += fz
-        h = -0.5 * inv_vol
-        stress_out[gP, 0, 0] += h * s00
-        stress_out[gP, 0, 1] += h * s01
-        stress_out[gP, 0, 2] += h * s02
-        stress_out[gP, 1, 0] += h * s10
-        stress_out[gP, 1, 1] += h * s11
-        stress_out[gP, 1, 2] += h * s12
-        stress_out[gP, 2, 0] += h * s20
-        stress_out[gP, 2, 1] += h * s21
-        stress_out[gP, 2, 2] += h * s22
+                        # -(1/V) r F^T of the pair, half to each fibre's group
+                        for gg in (gP, gQ):
+                            stress_out[gg, 0, 0] += h * s00
+                            stress_out[gg, 0, 1] += h * s01
+                            stress_out[gg, 0, 2] += h * s02
+                            stress_out[gg, 1, 0] += h * s10
+                            stress_out[gg, 1, 1] += h * s11
+                            stress_out[gg, 1, 2] += h * s12
+                            stress_out[gg, 2, 0] += h * s20
+                            stress_out[gg, 2, 1] += h * s21
+                            stress_out[gg, 2, 2] += h * s22
     return energy, math.sqrt(min_d2)
 
 
@@ -445,7 +460,7 @@ def steric_grid(discretisation, delta: float, grid: str = "resolved",
 
 
 def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_cut,
-               max_cells):
+               max_cells, with_energy):
     """`_steric_two_level` on the resolved grid; None if the coarse cut-off
     does not fit the box (the caller then sums directly)."""
     nf = X.shape[0]
@@ -476,8 +491,10 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     f_pts = np.empty_like(Yf_flat)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     energy, dmin = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp, box, g,
-                                     prefactor, delta, r_cut, coarse_cut, max_cells, f_pts,
-                                     stress)
+                                     prefactor, delta, r_cut, coarse_cut, max_cells,
+                                     with_energy, f_pts, stress)
+    if not with_energy:
+        energy = np.nan
     forces = np.matmul(E_fine.T, f_pts.reshape(nf, n_f, 3))
     return StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
 
@@ -485,7 +502,8 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
 def steric_forces(positions, discretisation, box: float, strain: float, radius: float,
                   eps0: float, delta: float | None = None, groups=None,
                   n_groups=None, *, grid: str = "resolved", spacing: float | None = None,
-                  method: str = "two_level", max_cells: int | None = None) -> StericResult:
+                  method: str = "two_level", energy: bool = True,
+                  max_cells: int | None = None) -> StericResult:
     """Steric repulsion forces, energy, stress and closest approach.
 
     Parameters
@@ -519,6 +537,10 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         (`_steric_two_level`, the default) or by a cell list over all fine
         points (`_steric_point_forces`, the reference).  Same pairs, same
         sum up to the order of additions.
+    energy : bool
+        Compute the energy (default).  False skips it (``energy`` is NaN):
+        forces, stress and closest approach are unchanged and about a third
+        cheaper, which is what a time step needs.
     max_cells : int, optional
         Cap on the number of cells of the cell list (default
         ``max(8 n_points, 2^20)``, a few MB).  Coarser cells give the same
@@ -569,7 +591,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         raise ValueError(f"max_cells must be >= 1, got {max_cells!r}")
     if grid == "resolved" and method == "two_level":
         res = _two_level(X, E_up, w_pts, discretisation.length, grp, ng, box, g,
-                         eps0 / radius ** 2, delta, r_cut, int(max_cells))
+                         eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy))
         if res is not None:
             return res
     Y = np.ascontiguousarray(np.matmul(E_up, X).reshape(nf * n_up, 3))
