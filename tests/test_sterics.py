@@ -339,10 +339,11 @@ def test_steric_method_rejects_unknown_name():
         steric_forces(_pair("crossing", 0.0), DISC, BOX, 0.0, 0.008, 1.0, method="fast")
 
 
-def test_skipping_the_energy_leaves_forces_and_stress_unchanged():
+@pytest.mark.parametrize("kw", [{}, {"method": "direct"}, {"grid": "upsampled"}])
+def test_skipping_the_energy_leaves_forces_and_stress_unchanged(kw):
     X = random_fibres(30, 5, bend=0.1)
-    a = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02)
-    b = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02, energy=False)
+    a = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02, **kw)
+    b = steric_forces(X, DISC, BOX, 0.3, 0.02, EPS0, 0.02, energy=False, **kw)
     assert a.energy > 0 and np.isnan(b.energy)
     assert np.array_equal(a.forces, b.forces) and np.array_equal(a.stress, b.stress)
     assert a.min_distance == b.min_distance

@@ -81,14 +81,23 @@ def _add_site_force(Jle, g, scale, y):
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
 def _link_site_forces(link_fibres, hess, J, x, g):
     """g_l = h_l (J_li x_i - J_lj x_j) for every link (parallel over links)."""
+    na = x.shape[1]
     for l in prange(link_fibres.shape[0]):
-        vi = np.empty(3)
-        vj = np.empty(3)
-        _site_velocity(J[l, 0], x[link_fibres[l, 0]], vi)
-        _site_velocity(J[l, 1], x[link_fibres[l, 1]], vj)
+        # relative site velocity d = J_li x_i - J_lj x_j, in scalars (no
+        # per-link allocation inside the PCG iteration)
+        xi = x[link_fibres[l, 0]]
+        xj = x[link_fibres[l, 1]]
+        Ji = J[l, 0]
+        Jj = J[l, 1]
+        d0 = 0.0
+        d1 = 0.0
+        d2 = 0.0
+        for c in range(na):
+            d0 += Ji[0, c] * xi[c] - Jj[0, c] * xj[c]
+            d1 += Ji[1, c] * xi[c] - Jj[1, c] * xj[c]
+            d2 += Ji[2, c] * xi[c] - Jj[2, c] * xj[c]
         for a in range(3):
-            g[l, a] = (hess[l, a, 0] * (vi[0] - vj[0]) + hess[l, a, 1] * (vi[1] - vj[1])
-                       + hess[l, a, 2] * (vi[2] - vj[2]))
+            g[l, a] = hess[l, a, 0] * d0 + hess[l, a, 1] * d1 + hess[l, a, 2] * d2
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)

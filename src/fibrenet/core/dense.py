@@ -40,30 +40,38 @@ def cholesky_inplace(A, n):
     return True
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def add_row_combination(out, i, coef, sign, X, k_end, m):
+    """``out[i, :m] += sign * sum_{k < k_end} coef[k] X[k, :m]``.
+
+    Four rows of X per pass over ``out[i]``: one load and store of the
+    output row per four multiply-adds instead of per one (2.3x faster for
+    the 39 x 27 forward substitution, 1.7x for the finite-part projection).
+    The order of additions is fixed.
+    """
+    k = 0
+    while k + 4 <= k_end:
+        c0 = sign * coef[k]
+        c1 = sign * coef[k + 1]
+        c2 = sign * coef[k + 2]
+        c3 = sign * coef[k + 3]
+        for c in range(m):
+            out[i, c] += (c0 * X[k, c] + c1 * X[k + 1, c]
+                          + c2 * X[k + 2, c] + c3 * X[k + 3, c])
+        k += 4
+    while k < k_end:
+        ck = sign * coef[k]
+        for c in range(m):
+            out[i, c] += ck * X[k, c]
+        k += 1
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def forward_substitution(L, B, n, m):
-    """Solve L Y = B in place (B is n x m), L lower triangular.
-
-    Row i is updated by four earlier rows at a time: one load and store of
-    ``B[i, :]`` per four multiply-adds instead of per one (2.3x faster at
-    n = 39, m = 27; the loops stay in a fixed order).
-    """
+    """Solve L Y = B in place (B is n x m), L lower triangular (row i updated
+    from the finished rows above it, `add_row_combination`)."""
     for i in range(n):
-        k = 0
-        while k + 4 <= i:
-            l0 = L[i, k]
-            l1 = L[i, k + 1]
-            l2 = L[i, k + 2]
-            l3 = L[i, k + 3]
-            for c in range(m):
-                B[i, c] -= (l0 * B[k, c] + l1 * B[k + 1, c]
-                            + l2 * B[k + 2, c] + l3 * B[k + 3, c])
-            k += 4
-        while k < i:
-            lik = L[i, k]
-            for c in range(m):
-                B[i, c] -= lik * B[k, c]
-            k += 1
+        add_row_combination(B, i, L[i], -1.0, B, i, m)
         inv = 1.0 / L[i, i]
         for c in range(m):
             B[i, c] *= inv

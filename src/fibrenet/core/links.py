@@ -106,6 +106,19 @@ def _link_vectors(X, R_u, link_fibres, link_sites, link_shifts, box, strain, out
         out[k, 2] = r2
 
 
+@njit(cache=True, inline="always")
+def _add_link_stress(stress_out, gi, gj, r, f, inv_volume):
+    """stress_out += -(1/V) r f^T of one link, split between its fibres'
+    groups: all of it to a link within one group, half to each otherwise."""
+    wgt = 1.0 if gi == gj else 0.5
+    for a in range(3):
+        for b in range(3):
+            s = -inv_volume * r[a] * f[b] * wgt
+            stress_out[gi, a, b] += s
+            if gi != gj:
+                stress_out[gj, a, b] += s
+
+
 @njit(cache=True)
 def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                  stiffness, box, strain, forces_out, stress_out, fibre_group):
@@ -161,38 +174,18 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
         f1 = c * r1
         f2 = c * r2
         _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2)
-        gi = fibre_group[i]
-        gj = fibre_group[j]
-        # the same weight for both groups when they differ: half each
-        wgt = 1.0 if gi == gj else 0.5
-        r = (r0, r1, r2)
-        f = (f0, f1, f2)
-        for a in range(3):
-            for b in range(3):
-                s = -inv_vol * r[a] * f[b] * wgt
-                stress_out[gi, a, b] += s
-                if gi != gj:
-                    stress_out[gj, a, b] += s
+        _add_link_stress(stress_out, fibre_group[i], fibre_group[j], (r0, r1, r2),
+                         (f0, f1, f2), inv_vol)
     return energy
 
 
 @njit(cache=True)
 def _link_stress_by_group(r, f, link_fibres, fibre_group, inv_volume, stress_out):
-    """stress_out[g] += -(1/V) sum_l r_l f_l^T over the links of group g.
-
-    A link between two groups counts half for each (as in `_link_forces`);
-    serial, in link order.
-    """
+    """stress_out[g] += -(1/V) sum_l r_l f_l^T by group (`_add_link_stress`),
+    serial, in link order."""
     for k in range(link_fibres.shape[0]):
-        gi = fibre_group[link_fibres[k, 0]]
-        gj = fibre_group[link_fibres[k, 1]]
-        wgt = 1.0 if gi == gj else 0.5
-        for a in range(3):
-            for b in range(3):
-                s = -inv_volume * r[k, a] * f[k, b] * wgt
-                stress_out[gi, a, b] += s
-                if gi != gj:
-                    stress_out[gj, a, b] += s
+        _add_link_stress(stress_out, fibre_group[link_fibres[k, 0]],
+                         fibre_group[link_fibres[k, 1]], r[k], f[k], inv_volume)
 
 
 @njit(cache=True)

@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from ._jit import FASTMATH
+from .dense import add_row_combination
 
 __all__ = ["regularised_arclength", "local_drag_coefficient", "straight_rod_mobility",
            "finite_part_matrix", "galerkin_mobility", "nodal_mobility"]
@@ -261,8 +262,8 @@ def _add_symmetrised_projection(G, W, M, work):
     """G += sym(W ⊗ I3 @ M): Galerkin moments of the collocated finite part.
 
     Row 3j + a of M is row a of node j, so ``(W ⊗ I3) M`` is the plain
-    product of W (n x n) with M viewed as n x 9n: long contiguous rows, and
-    four rows of M per pass over a row of the result (1.7x faster at n = 13).
+    product of W (n x n) with M viewed as n x 9n: long contiguous rows
+    (`dense.add_row_combination`).
     """
     n = W.shape[0]
     n3 = 3 * n
@@ -272,21 +273,7 @@ def _add_symmetrised_projection(G, W, M, work):
     for i in range(n):
         for col in range(m):
             wf[i, col] = 0.0
-        j = 0
-        while j + 4 <= n:
-            w0 = W[i, j]
-            w1 = W[i, j + 1]
-            w2 = W[i, j + 2]
-            w3 = W[i, j + 3]
-            for col in range(m):
-                wf[i, col] += (w0 * Mf[j, col] + w1 * Mf[j + 1, col]
-                               + w2 * Mf[j + 2, col] + w3 * Mf[j + 3, col])
-            j += 4
-        while j < n:
-            wij = W[i, j]
-            for col in range(m):
-                wf[i, col] += wij * Mf[j, col]
-            j += 1
+        add_row_combination(wf, i, W[i], 1.0, Mf, n, m)
     for r in range(n3):
         for col in range(r + 1):
             v = 0.5 * (work[r, col] + work[col, r])

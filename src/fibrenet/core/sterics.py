@@ -173,42 +173,6 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
 
 
 @njit(cache=True)
-def _steric_point_forces(Y, point_fibre, point_weight, fibre_group, box, strain,
-                         prefactor, delta, r_cut, max_cells, force_out, stress_out):
-    """Pair forces on the quadrature points; returns (energy, min distance).
-
-    Parameters
-    ----------
-    Y : float64 (n_pts, 3)
-        Lab-frame quadrature points, unwrapped.
-    point_fibre : int64 (n_pts,)
-        Fibre of each point.
-    point_weight : float64 (n_pts,)
-        Quadrature weight of each point.
-    fibre_group : int64 (n_fibres,)
-    box : float
-    strain : float
-        Already reduced to [-1/2, 1/2].
-    prefactor : float
-        eps0 / a^2.
-    delta, r_cut : float
-    max_cells : int
-        Upper bound on the number of cells (memory cap).
-    force_out : float64 (n_pts, 3)
-        Overwritten with the force on each point.
-    stress_out : float64 (n_groups, 3, 3)
-        Stress added to it.
-
-    Every physical pair is visited once (see `_steric_two_level`).
-    """
-    # every point its own coarse point: the two-level search at cut-off r_c
-    owner_start = np.arange(Y.shape[0] + 1)
-    return _steric_two_level(Y, point_fibre, Y, point_weight, owner_start, fibre_group, box,
-                             strain, prefactor, delta, r_cut, r_cut, max_cells, True,
-                             force_out, stress_out)
-
-
-@njit(cache=True)
 def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
                       strain, prefactor, delta, r_cut, coarse_cut, max_cells, with_energy,
                       force_out, stress_out):
@@ -535,7 +499,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     method : {"two_level", "direct"}
         How the resolved grid's pairs are found: through a coarse grid
         (`_steric_two_level`, the default) or by a cell list over all fine
-        points (`_steric_point_forces`, the reference).  Same pairs, same
+        points (the same kernel with every point its own coarse point: the
+        reference).  Same pairs, same
         sum up to the order of additions.
     energy : bool
         Compute the energy (default).  False skips it (``energy`` is NaN):
@@ -594,14 +559,16 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
                          eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy))
         if res is not None:
             return res
+    # direct: a cell list over all points, every point its own coarse point
     Y = np.ascontiguousarray(np.matmul(E_up, X).reshape(nf * n_up, 3))
     point_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_up)
     point_weight = np.ascontiguousarray(np.tile(w_pts, nf), dtype=np.float64)
     f_pts = np.empty_like(Y)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
-    energy, dmin = _steric_point_forces(Y, point_fibre, point_weight, grp, box, g,
-                                        eps0 / radius ** 2, delta, r_cut, int(max_cells),
-                                        f_pts, stress)
+    e, dmin = _steric_two_level(Y, point_fibre, Y, point_weight, np.arange(nf * n_up + 1),
+                                grp, box, g, eps0 / radius ** 2, delta, r_cut, r_cut,
+                                int(max_cells), bool(energy), f_pts, stress)
     # F_X = E_up^T f_Y per fibre (a batched matmul, no Python loop)
     forces = np.matmul(E_up.T, f_pts.reshape(nf, n_up, 3))
-    return StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
+    return StericResult(np.ascontiguousarray(forces), float(e) if energy else np.nan, stress,
+                        float(dmin))
