@@ -105,10 +105,15 @@ def test_non_spd_mobility_is_clamped_in_the_step():
     G = galerkin_mobility(X, d, 0.05)
     lam, V = np.linalg.eigh(0.5 * (G + G.T))
     assert lam.min() < 0
-    sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
-    sim.step()
-    assert sim.clamped_total == np.sum(lam < CLAMP_FLOOR * lam.max())
+    sims = []
+    for fused in (False, True):   # the split kernels store the factor; the fused one not
+        sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
+        sim._fused_step = fused
+        sim.step()
+        assert sim.clamped_total == np.sum(lam < CLAMP_FLOOR * lam.max())
+        assert np.isfinite(sim.positions).all()
+        sims.append(sim)
     clamped = V @ np.diag(np.maximum(lam, CLAMP_FLOOR * lam.max())) @ V.T
-    L = sim._LG[0]
+    L = sims[0]._LG[0]
     assert np.abs(L @ L.T - clamped).max() < 1e-10 * np.abs(clamped).max()
-    assert np.isfinite(sim.positions).all()
+    assert np.array_equal(sims[0].positions, sims[1].positions)

@@ -159,3 +159,36 @@ def test_stress_of_straight_rod_in_shear_matches_per_fibre_forces():
     s = fibre_stress[0, 0]
     # (symmetric to the round-off of the constrained solve, cond(A) ~ 1e5)
     assert s[0, 1] > 0 and abs(s[0, 1] - s[1, 0]) < 1e-9 * abs(s[0, 1])
+
+
+@pytest.mark.parametrize("time_scheme", ["backward_euler", "bdf2", "crank_nicolson"])
+def test_fused_step_is_bitwise_the_split_step(time_scheme):
+    """The one-pass kernel for independent fibres (`step_fibres_at`) does the same
+    arithmetic as assembly -> tension -> solve -> update: identical to the bit,
+    on a sheared network with explicit links and an external force."""
+    from fibrenet.network import random_network
+
+    net = random_network(24, box=1.2, n_tangent=8, seed=7, link_cutoff=0.15)
+    assert net.n_links > 5
+
+    def push(X, t):
+        return np.full_like(X, 0.3) * np.sin(X)
+
+    def run(fused):
+        sim = fibrenet.Simulation(net.positions, radius=0.008,
+                                  bending_stiffness=np.linspace(1.0, 3.0, net.n_fibres),
+                                  dt=2e-4, links=net.links, crosslink_stiffness=800.0,
+                                  box=1.2, link_scheme="explicit", external_force=push,
+                                  flow=fibrenet.OscillatoryShear(0.5),
+                                  time_scheme=time_scheme)
+        sim._fused_step = fused
+        out = [sim.step() for _ in range(15)]
+        return sim, out
+
+    (a, out_a), (b, out_b) = run(True), run(False)
+    assert np.array_equal(a.positions, b.positions)
+    assert np.array_equal(a.last_forces, b.last_forces)
+    assert np.array_equal(a._tension, b._tension)
+    for (sa, oa), (sb, ob) in zip(out_a, out_b):
+        assert np.array_equal(sa, sb) and np.array_equal(oa, ob)
+    assert np.abs(a.positions - net.positions).max() > 1e-4   # it moved

@@ -27,7 +27,8 @@ from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_gro
                          _linearised_link_forces, as_links, validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
-                            positions_from_state, solve_fibre_blocks)
+                            positions_from_state, solve_fibre_blocks,
+                            step_fibres_at)
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 
 __all__ = ["straight_fibres", "Simulation", "Mobility", "FibreBlowUp", "tangents_from_positions"]
@@ -286,6 +287,9 @@ class Simulation:
         self.time_scheme = time_scheme
         self.theta = float(theta)
         self.implicit_tension = bool(implicit_tension)
+        # one-pass kernel for independent fibres; False forces the three-kernel
+        # path (the equivalence test compares the two)
+        self._fused_step = True
         self._tau_prev = None
         self._xmp_prev = None
         self._setup_links(links, crosslink_stiffness, box, link_scheme, solver_rtol,
@@ -520,34 +524,27 @@ class Simulation:
             forces = forces + link_force
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
-        assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
-                        h, rate, self.mobility.finite_part, self._inv8pimu,
-                        d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
-                        d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
-                        self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
-                        self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
-        self._check_status(t0)
-        if self.implicit_tension:
-            add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
-                                  tau_b, d.chi, theta * h, self._tension)
-        if implicit:
-            self._coupled_solve(t0, theta * h)
-            link_force_impl = np.zeros_like(self._zero_force)
-            dforce = np.empty((self._n_links, 3))
-            implicit_link_correction(lk.fibres, lk.sites, self._hess, self._J, d.R_uniform,
-                                     self._alpha, theta * h, link_force_impl, dforce)
-            forces = forces + link_force_impl
-            link_stress = self._link_stress(r_a, f_lin + dforce)
-        else:
-            solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
+        if not implicit and self._fused_step:
+            # independent fibres: the whole step in one pass (fused kernel,
+            # bitwise the same as the split kernels below)
+            step_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
+                           u_extra, h, rate, self.mobility.finite_part, self._inv8pimu,
+                           d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
+                           d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
+                           self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
+                           self.implicit_tension, self.last_forces[:, 0], self._tension,
+                           self._alpha, self._V, self._tau_new, self._xmp_new,
+                           self._fibre_stress, self.last_forces, self.last_velocity,
+                           self._status, self._n_clamped)
             self._check_status(t0)
-        if self._n_links:
-            other[:, 0] = link_stress
-        finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
-                      u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
-                      d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
-                      self.last_forces, self.last_velocity, self._status)
-        self._check_status(t0)
+            if self._n_links:
+                other[:, 0] = link_stress
+        else:
+            self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
+                             implicit, r_a if implicit else None, f_lin if implicit else None,
+                             other)
+            if self._n_links and not implicit:
+                other[:, 0] = link_stress
         if not (np.all(np.isfinite(self._tau_new)) and np.all(np.isfinite(self._xmp_new))):
             bad = ~(np.isfinite(self._tau_new).all(axis=(1, 2))
                     & np.isfinite(self._xmp_new).all(axis=1))
@@ -566,6 +563,39 @@ class Simulation:
             self.clamped_total += int(self._n_clamped.sum())
             self._n_clamped[:] = 0
         return self._fibre_stress / self.volume, other
+
+    def _split_step(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
+                    implicit, r_a, f_lin, other):
+        """The step as three kernels, with the coupled solve of implicit links (or
+        independent per-fibre solves) between assembly and update."""
+        d = self.disc
+        lk = self.links
+        assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
+                           h, rate, self.mobility.finite_part, self._inv8pimu,
+                           d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
+                           d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
+                           self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
+                           self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
+        self._check_status(t0)
+        if self.implicit_tension:
+            add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
+                                  tau_b, d.chi, theta * h, self._tension)
+        if implicit:
+            self._coupled_solve(t0, theta * h)
+            link_force_impl = np.zeros_like(self._zero_force)
+            dforce = np.empty((self._n_links, 3))
+            implicit_link_correction(lk.fibres, lk.sites, self._hess, self._J, d.R_uniform,
+                                     self._alpha, theta * h, link_force_impl, dforce)
+            forces = forces + link_force_impl
+            other[:, 0] = self._link_stress(r_a, f_lin + dforce)
+        else:
+            solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
+            self._check_status(t0)
+        finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
+                         u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
+                         d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
+                         self.last_forces, self.last_velocity, self._status)
+        self._check_status(t0)
 
     @property
     def stress_time_offset(self) -> float:

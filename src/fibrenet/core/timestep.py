@@ -15,7 +15,9 @@ Cartesian axis for the midpoint), which makes every product with K cheap.
 The step is three kernels so that the per-fibre blocks can be coupled
 (implicit cross-linkers) between assembly and update:
 ``assemble_fibres`` -> a solve (``solve_fibre_blocks``, or a coupled
-solver) -> ``finish_fibres``.
+solver) -> ``finish_fibres``.  Without coupling, ``step_fibres_at`` runs
+the same per-fibre functions in one pass (bitwise the same result, less
+memory traffic).
 
 After the solve each tangent is rotated by the angle ``|Omega_k| dt``
 (Rodrigues), which keeps ``|tau_k| = 1`` to round-off, and
@@ -207,31 +209,35 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
         HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
         _pair_products(E_up, HH)
         wab = np.empty((6, E_up.shape[0]))
+        X = np.empty((n_pos, 3))
+        tau_up = np.empty((Tup.shape[0], 3))
+        tau_pos = np.empty((n_pos, 3))
+        xss = np.empty((n_pos, 3))
+        force = np.empty((n_pos, 3))
+        z = np.empty(n3)
         for f in range(chunk * CHUNK, min(nf, (chunk + 1) * CHUNK)):
             _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                           use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau,
                           bending_tau, T2, Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos,
-                          A_out, rhs_out, LG_out, V_out, status, n_clamped, M, work, Y,
-                          HH, wab)
+                          A_out[f], rhs_out[f], LG_out[f], V_out[f], status, n_clamped, M,
+                          work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z)
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
-                       coef_aniso, D, Q, s_pos, HH, wab, M, work, G):
+                       coef_aniso, D, Q, s_pos, HH, wab, M, work, G, tau_pos, xss):
     """Overwrite G with fibre f's Galerkin mobility: local drag (+ finite part)."""
     n_pos = X.shape[0]
     n_tan = n_pos - 1
     G[:, :] = 0.0
     _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab)
     if use_finite_part:
-        tau_pos = np.empty((n_pos, 3))
         for j in range(n_pos):
             for a in range(3):
                 acc = 0.0
                 for k in range(n_tan):
                     acc += T2[j, k] * tau[f, k, a]
                 tau_pos[j, a] = acc
-        xss = np.empty((n_pos, 3))
         for j in range(n_pos):
             for a in range(3):
                 acc = 0.0
@@ -245,18 +251,19 @@ def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_sc
 @njit(cache=True, fastmath=FASTMATH)
 def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                   use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
-                  Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, A_out, rhs_out, LG_out, V_out,
-                  status, n_clamped, M, work, Y, HH, wab):
-    """One fibre of `assemble_fibres_at` (M, work, Y, wab: scratch, overwritten;
-    HH: the fixed node-pair products of `_pair_products`)."""
+                  Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, A, rhs, L, V,
+                  status, n_clamped, M, work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z):
+    """One fibre of `assemble_fibres_at`, written to the views A, rhs, L
+    (the mobility factor) and V (M, work, Y, wab: scratch, overwritten; HH:
+    the fixed node-pair products of `_pair_products`; X (the positions, kept
+    for `_finish_one`), tau_up, tau_pos, xss, force, z: per-fibre scratch,
+    allocated once per chunk by the caller)."""
     n_pos = chi.shape[0]
     n_tan = n_pos - 1
     n3 = 3 * n_pos
     n_alpha = 2 * n_tan + 3
-    X = np.empty((n_pos, 3))
     _positions(tau[f], xmp[f], chi, X)
     # tangents on the upsampled grid
-    tau_up = np.empty((Tup.shape[0], 3))
     for q in range(Tup.shape[0]):
         for a in range(3):
             acc = 0.0
@@ -265,18 +272,16 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
             tau_up[q, a] = acc
     # --- mobility in Galerkin form: G (3(N+1) square, SPD), built in place of
     # its Cholesky factor (no copy); rebuilt only if the factorisation fails
-    L = LG_out[f]
     _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
-                       coef_aniso, D, Q, s_pos, HH, wab, M, work, L)
+                       coef_aniso, D, Q, s_pos, HH, wab, M, work, L, tau_pos, xss)
     if not cholesky_inplace(L, n3):
         _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
-                           coef_aniso, D, Q, s_pos, HH, wab, M, work, L)
+                           coef_aniso, D, Q, s_pos, HH, wab, M, work, L, tau_pos, xss)
         n_clamped[f] = clamp_spd(L, n3, CLAMP_FLOOR)
         if not cholesky_inplace(L, n3):
             status[f] = STATUS_SOLVE_FAILED
             return
     # --- kinematic directions v_c: two normals per tangent, then x, y, z
-    V = V_out[f]
     fill_frame(tau[f], V)
     # --- Y = L^-1 (W K), with K[:, c] = chi[:, k_c] ⊗ v_c
     for j in range(n_pos):
@@ -285,7 +290,6 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                 Y[3 * j + a, c] = Wchi[j, _node_basis(c, n_tan)] * V[c, a]
     forward_substitution(L, Y, n3, n_alpha)
     # --- A = Y^T Y + dt EI (chi^T B chi)[k, k'] (v . v')
-    A = A_out[f]
     dtei = theta * dt * ei[f]
     gram_lower(Y, A, n3, n_alpha)
     for c in range(n_alpha):
@@ -295,14 +299,12 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
             A[c, c2] += dtei * bending_tau[kc, _node_basis(c2, n_tan)] * vv
             A[c2, c] = A[c, c2]
     # --- right-hand side: K^T (L_b X + F_ext) + Y^T L^-1 W u0
-    force = np.empty((n_pos, 3))
     for j in range(n_pos):
         for a in range(3):
             acc = 0.0
             for k in range(n_tan):
                 acc += bending_force_tau[j, k] * tau_b[f, k, a]
             force[j, a] = -ei[f] * acc + f_ext[f, j, a]
-    z = np.empty(n3)
     for j in range(n_pos):
         # u0 = shear_rate * y e_x + u_extra
         a0 = 0.0
@@ -316,7 +318,6 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
         z[3 * j + 1] = a1
         z[3 * j + 2] = a2
     forward_vec(L, z, n3)
-    rhs = rhs_out[f]
     for c in range(n_alpha):
         k = _node_basis(c, n_tan)
         acc = 0.0
@@ -329,6 +330,68 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
         zr = z[r]
         for c in range(n_alpha):
             rhs[c] += Y[r, c] * zr
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
+def step_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
+                   use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
+                   Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, implicit_tension, lam,
+                   tension_out, alpha_out, V_out, tau_new, xmp_new, stress_out, forces_out,
+                   velocity_out, status, n_clamped):
+    """The whole step of independent fibres in one pass over the fibres.
+
+    The same arithmetic as `assemble_fibres_at` -> `add_tension_stiffness`
+    (if ``implicit_tension``, with the constraint forces ``lam`` of the
+    previous step) -> `solve_fibre_blocks` -> `finish_fibres_at`, in the
+    same order, so the results are bitwise identical to that sequence.
+    Used when nothing couples the fibres' solves (no implicit links).  Why
+    fused: the split kernels store every fibre's 39 x 39 mobility factor
+    and Schur block (3.6 MB at 300 fibres, 36 MB at 3000) only to read them
+    back in the next kernel; here they live in per-chunk scratch that stays
+    in cache, so the cost per fibre no longer grows with the fibre count.
+    Only alpha and the frames V are written out (solver state).
+    """
+    nf = tau.shape[0]
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    n3 = 3 * n_pos
+    n_alpha = 2 * n_tan + 3
+    n_chunks = (nf + CHUNK - 1) // CHUNK
+    for chunk in prange(n_chunks):
+        M = np.empty((n3, n3))
+        work = np.empty((n3, n3))
+        Y = np.empty((n3, n_alpha))
+        HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
+        _pair_products(E_up, HH)
+        wab = np.empty((6, E_up.shape[0]))
+        L = np.empty((n3, n3))
+        A = np.empty((n_alpha, n_alpha))
+        rhs = np.empty(n_alpha)
+        X = np.empty((n_pos, 3))
+        tau_up = np.empty((Tup.shape[0], 3))
+        tau_pos = np.empty((n_pos, 3))
+        xss = np.empty((n_pos, 3))
+        force = np.empty((n_pos, 3))
+        z = np.empty(n3)
+        U = np.empty((n_pos, 3))
+        tau_lin = np.empty((n_tan, 3))
+        for f in range(chunk * CHUNK, min(nf, (chunk + 1) * CHUNK)):
+            V = V_out[f]
+            _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
+                          use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau,
+                          bending_tau, T2, Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos,
+                          A, rhs, L, V, status, n_clamped, M, work, Y, HH, wab, X, tau_up,
+                          tau_pos, xss, force, z)
+            if status[f] != STATUS_OK:
+                continue
+            if implicit_tension:
+                _tension_one(f, A, rhs, V, lam, tau, tau_b, chi, theta * dt, tension_out)
+            if not _solve_one(A, rhs, alpha_out[f]):
+                status[f] = STATUS_SOLVE_FAILED
+                continue
+            _finish_one(f, tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
+                        alpha_out[f], L, V, chi, W, bending_force_tau, tau_new, xmp_new,
+                        stress_out, forces_out, velocity_out, status, X, U, z, tau_lin)
 
 
 @njit(cache=True, inline="always")
@@ -364,23 +427,28 @@ def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     constant ``-T_k v_c . (tau_b - tau)_k`` to ``rhs`` (zero for backward
     Euler).
     """
-    nf = A.shape[0]
+    for f in prange(A.shape[0]):
+        _tension_one(f, A[f], rhs[f], V[f], lam, tau, tau_b, chi, h, tension_out)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _tension_one(f, A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
+    """Fibre f of `add_tension_stiffness`, on its views A, rhs and V."""
     n_pos = chi.shape[0]
     n_tan = n_pos - 1
-    for f in prange(nf):
-        for k in range(n_tan):
-            acc = 0.0
-            for j in range(n_pos):
-                acc += chi[j, k] * (lam[f, j, 0] * tau[f, k, 0] + lam[f, j, 1] * tau[f, k, 1]
-                                    + lam[f, j, 2] * tau[f, k, 2])
-            t = -acc
-            tension_out[f, k] = t
-            if t > 0.0:
-                for c in range(2 * k, 2 * k + 2):
-                    A[f, c, c] += h * t
-                    rhs[f, c] -= t * (V[f, c, 0] * (tau_b[f, k, 0] - tau[f, k, 0])
-                                      + V[f, c, 1] * (tau_b[f, k, 1] - tau[f, k, 1])
-                                      + V[f, c, 2] * (tau_b[f, k, 2] - tau[f, k, 2]))
+    for k in range(n_tan):
+        acc = 0.0
+        for j in range(n_pos):
+            acc += chi[j, k] * (lam[f, j, 0] * tau[f, k, 0] + lam[f, j, 1] * tau[f, k, 1]
+                                + lam[f, j, 2] * tau[f, k, 2])
+        t = -acc
+        tension_out[f, k] = t
+        if t > 0.0:
+            for c in range(2 * k, 2 * k + 2):
+                A[c, c] += h * t
+                rhs[c] -= t * (V[c, 0] * (tau_b[f, k, 0] - tau[f, k, 0])
+                               + V[c, 1] * (tau_b[f, k, 1] - tau[f, k, 1])
+                               + V[c, 2] * (tau_b[f, k, 2] - tau[f, k, 2]))
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
@@ -391,12 +459,20 @@ def solve_fibre_blocks(A, rhs, alpha_out, status):
         if status[f] != STATUS_OK:
             continue
         Lf = A[f].copy()
-        if not cholesky_inplace(Lf, n_alpha):
+        if not _solve_one(Lf, rhs[f], alpha_out[f]):
             status[f] = STATUS_SOLVE_FAILED
-            continue
-        for c in range(n_alpha):
-            alpha_out[f, c] = rhs[f, c]
-        cholesky_solve_vec(Lf, alpha_out[f], n_alpha)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _solve_one(A, rhs, alpha):
+    """alpha = A^-1 rhs by Cholesky, factorising A in place; False if A is not SPD."""
+    n_alpha = rhs.shape[0]
+    if not cholesky_inplace(A, n_alpha):
+        return False
+    for c in range(n_alpha):
+        alpha[c] = rhs[c]
+    cholesky_solve_vec(A, alpha, n_alpha)
+    return True
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
@@ -418,78 +494,90 @@ def finish_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shea
     """
     nf = tau.shape[0]
     n_pos = chi.shape[0]
+    n_chunks = (nf + CHUNK - 1) // CHUNK
+    for chunk in prange(n_chunks):
+        X = np.empty((n_pos, 3))
+        U = np.empty((n_pos, 3))
+        h = np.empty(3 * n_pos)
+        tau_lin = np.empty((n_pos - 1, 3))
+        for f in range(chunk * CHUNK, min(nf, (chunk + 1) * CHUNK)):
+            if status[f] == STATUS_OK:
+                _positions(tau[f], xmp[f], chi, X)
+                _finish_one(f, tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt,
+                            shear_rate, alpha_all[f], LG[f], V_all[f], chi, W,
+                            bending_force_tau, tau_new, xmp_new, stress_out, forces_out,
+                            velocity_out, status, X, U, h, tau_lin)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _finish_one(f, tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
+                alpha, L, V, chi, W, bending_force_tau, tau_new, xmp_new, stress_out,
+                forces_out, velocity_out, status, X, U, h, tau_lin):
+    """Fibre f of `finish_fibres_at`, from its views alpha, L (mobility factor) and V.
+
+    X must hold the fibre's positions at (tau, xmp) (as `_assemble_one`
+    leaves them); U, h, tau_lin are scratch.
+    """
+    n_pos = chi.shape[0]
     n_tan = n_pos - 1
     n3 = 3 * n_pos
     n_alpha = 2 * n_tan + 3
-    for f in prange(nf):
-        if status[f] != STATUS_OK:
-            continue
-        alpha = alpha_all[f]
-        V = V_all[f]
-        L = LG[f]
-        ok = True
-        for c in range(n_alpha):
-            if not np.isfinite(alpha[c]):
-                ok = False
-        if not ok:
+    for c in range(n_alpha):
+        if not np.isfinite(alpha[c]):
             status[f] = STATUS_NONFINITE
-            continue
-        X = np.empty((n_pos, 3))
-        _positions(tau[f], xmp[f], chi, X)
-        # --- nodal velocity U = K alpha
-        U = np.zeros((n_pos, 3))
-        for c in range(n_alpha):
-            k = _node_basis(c, n_tan)
-            ac = alpha[c]
-            for j in range(n_pos):
-                w = chi[j, k] * ac
-                for a in range(3):
-                    U[j, a] += w * V[c, a]
-        # --- forces for the stress: F_tot = W G^-1 W (U - u0 - u_extra)
-        h = np.empty(n3)
+            return
+    # --- nodal velocity U = K alpha
+    U[:, :] = 0.0
+    for c in range(n_alpha):
+        k = _node_basis(c, n_tan)
+        ac = alpha[c]
         for j in range(n_pos):
+            w = chi[j, k] * ac
             for a in range(3):
-                acc = 0.0
-                for m in range(n_pos):
-                    rel = U[m, a] - u_extra[f, m, a]
-                    if a == 0:
-                        rel -= shear_rate * X[m, 1]
-                    acc += W[j, m] * rel
-                h[3 * j + a] = acc
-        cholesky_solve_vec(L, h, n3)
+                U[j, a] += w * V[c, a]
+    # --- forces for the stress: F_tot = W G^-1 W (U - u0 - u_extra)
+    for j in range(n_pos):
         for a in range(3):
-            for b in range(3):
-                stress_out[f, 0, a, b] = 0.0
-                stress_out[f, 1, a, b] = 0.0
-        # tangent velocities dtau_k = sum_d alpha_kd v_kd (bending at X^n + dt U)
-        tau_lin = np.empty((n_tan, 3))
-        for k in range(n_tan):
-            for a in range(3):
-                tau_lin[k, a] = tau_b[f, k, a] + theta * dt * (
-                    alpha[2 * k] * V[2 * k, a] + alpha[2 * k + 1] * V[2 * k + 1, a])
-        for j in range(n_pos):
-            for a in range(3):
-                ftot = 0.0
-                for m in range(n_pos):
-                    ftot += W[j, m] * h[3 * m + a]
-                fb = 0.0
-                for k in range(n_tan):
-                    fb += bending_force_tau[j, k] * tau_lin[k, a]
-                fb = -ei[f] * fb
-                lam = ftot - fb - f_ext[f, j, a]
-                forces_out[f, 0, j, a] = lam
-                forces_out[f, 1, j, a] = fb
-                velocity_out[f, j, a] = U[j, a]
-                for b in range(3):
-                    arm = X[j, b] - xmp[f, b]
-                    # sigma_ba = -sum arm_b F_a
-                    stress_out[f, 0, b, a] -= arm * lam
-                    stress_out[f, 1, b, a] -= arm * fb
-        # --- Rodrigues rotation of the tangents, midpoint translation
-        for k in range(n_tan):
-            rotate_tangent(alpha, V, k, tau[f, k], tau_b[f, k], dt, tau_new[f, k])
+            acc = 0.0
+            for m in range(n_pos):
+                rel = U[m, a] - u_extra[f, m, a]
+                if a == 0:
+                    rel -= shear_rate * X[m, 1]
+                acc += W[j, m] * rel
+            h[3 * j + a] = acc
+    cholesky_solve_vec(L, h, n3)
+    for a in range(3):
         for b in range(3):
-            xmp_new[f, b] = xmp_b[f, b] + dt * alpha[2 * n_tan + b]
+            stress_out[f, 0, a, b] = 0.0
+            stress_out[f, 1, a, b] = 0.0
+    # tangent velocities dtau_k = sum_d alpha_kd v_kd (bending at X^n + dt U)
+    for k in range(n_tan):
+        for a in range(3):
+            tau_lin[k, a] = tau_b[f, k, a] + theta * dt * (
+                alpha[2 * k] * V[2 * k, a] + alpha[2 * k + 1] * V[2 * k + 1, a])
+    for j in range(n_pos):
+        for a in range(3):
+            ftot = 0.0
+            for m in range(n_pos):
+                ftot += W[j, m] * h[3 * m + a]
+            fb = 0.0
+            for k in range(n_tan):
+                fb += bending_force_tau[j, k] * tau_lin[k, a]
+            fb = -ei[f] * fb
+            lam = ftot - fb - f_ext[f, j, a]
+            forces_out[f, 0, j, a] = lam
+            forces_out[f, 1, j, a] = fb
+            velocity_out[f, j, a] = U[j, a]
+            for b in range(3):
+                arm = X[j, b] - xmp[f, b]
+                # sigma_ba = -sum arm_b F_a
+                stress_out[f, 0, b, a] -= arm * lam
+                stress_out[f, 1, b, a] -= arm * fb
+    # --- Rodrigues rotation of the tangents, midpoint translation
+    for k in range(n_tan):
+        rotate_tangent(alpha, V, k, tau[f, k], tau_b[f, k], dt, tau_new[f, k])
+    for b in range(3):
+        xmp_new[f, b] = xmp_b[f, b] + dt * alpha[2 * n_tan + b]
 
 
 @njit(cache=True)
