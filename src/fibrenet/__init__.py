@@ -12,7 +12,7 @@ Quick start::
 __version__ = "0.1.0"
 
 from .flow import NoFlow, OscillatoryShear, SteadyShear  # noqa: E402
-from .simulation import FibreBlowUp, Mobility, Simulation, straight_fibres  # noqa: E402
+from .simulation import FibreBlowUp, Mobility, Simulation, Sterics, straight_fibres  # noqa: E402
 
 __all__ = ["Simulation", "Mobility", "straight_fibres", "SteadyShear", "OscillatoryShear",
-           "NoFlow", "FibreBlowUp", "__version__"]
+           "NoFlow", "FibreBlowUp", "Sterics", "__version__"]

@@ -24,7 +24,7 @@ def _shear(args) -> int:
         samples_per_cycle=args.samples_per_cycle, crosslink_stiffness=args.crosslink_stiffness,
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
-        link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
+        steric_scheme=args.steric_scheme, link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
@@ -142,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="steric repulsion (off by default: eps0 not yet calibrated, see BENCHMARKS.md)")
     s.add_argument("--steric-eps0", type=float, default=1.0)
     s.add_argument("--steric-delta", type=float, default=None)
+    s.add_argument("--steric-scheme", choices=["implicit", "explicit"], default="implicit",
+                   help="implicit: steric contacts linearised in the coupled solve")
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],

@@ -26,12 +26,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .core.sterics import steric_forces
 from .flow import OscillatoryShear
 from .io import atomic_savez, atomic_write_dataset
 from .network import Network
 from .provenance import provenance
-from .simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation
+from .simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation, Sterics
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
 
@@ -65,7 +64,9 @@ class ShearConfig:
         Mobility options.
     sterics : bool
         Steric repulsion on/off; ``steric_eps0`` its strength,
-        ``steric_delta`` its width (default: the fibre radius).
+        ``steric_delta`` its width (default: the fibre radius),
+        ``steric_scheme`` "implicit" (contacts in the coupled solve, default)
+        or "explicit" (see `fibrenet.Sterics`).
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
@@ -97,6 +98,7 @@ class ShearConfig:
     sterics: bool = False
     steric_eps0: float = 1.0
     steric_delta: float | None = None
+    steric_scheme: str = "implicit"
     link_scheme: str = "explicit"
     time_scheme: str = "backward_euler"
     theta: float = 0.5
@@ -137,6 +139,9 @@ class ShearConfig:
             raise ValueError(f"link_scheme must be explicit or implicit, got {self.link_scheme!r}")
         if not (math.isfinite(self.steric_eps0) and self.steric_eps0 >= 0):
             raise ValueError(f"steric_eps0 must be >= 0, got {self.steric_eps0!r}")
+        if self.steric_scheme not in ("explicit", "implicit"):
+            raise ValueError(f"steric_scheme must be explicit or implicit, "
+                             f"got {self.steric_scheme!r}")
 
     def digest(self, network_digest: str) -> str:
         """Hash identifying this run (config + network) for checkpoint matching."""
@@ -172,24 +177,6 @@ def unrelabel_tensor(t: np.ndarray, direction: str) -> np.ndarray:
     out = np.empty_like(t)
     out[..., np.array(perm)[:, None], np.array(perm)[None, :]] = t
     return out
-
-
-class _Sterics:
-    """External-force callback: steric repulsion in solver coordinates."""
-
-    def __init__(self, net: Network, cfg: ShearConfig, flow: OscillatoryShear, groups):
-        self.disc = net.discretisation
-        self.cfg, self.flow, self.net = cfg, flow, net
-        self.groups = groups
-        self.n_groups = int(groups.max()) + 1
-        self.min_distance = np.inf
-
-    def __call__(self, X, t):
-        st = steric_forces(X, self.disc, self.net.box, self.flow.strain(t), self.net.radius,
-                           self.cfg.steric_eps0, self.cfg.steric_delta,
-                           groups=self.groups, n_groups=self.n_groups, energy=False)
-        self.min_distance = min(self.min_distance, st.min_distance)
-        return st.forces, st.stress[:, None]
 
 
 def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
@@ -241,7 +228,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     if net.strain != 0.0:
         raise ValueError(f"network: positions are at strain {net.strain}; shear runs start "
                          f"from an unstrained network")
-    sterics = _Sterics(net, cfg, flow, groups) if cfg.sterics else None
+    sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme)
+               if cfg.sterics else None)
     links = {"fibres": net.link_fibres, "sites": net.link_sites,
              "shifts": relabel(net.link_shifts, cfg.direction),
              "rest_lengths": net.rest_lengths}
@@ -253,9 +241,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                      crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
                      link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
                      theta=cfg.theta, implicit_tension=cfg.implicit_tension,
-                     solver_rtol=cfg.solver_rtol,
-                     external_force=sterics,
-                     external_mechanisms=("steric",))
+                     solver_rtol=cfg.solver_rtol, sterics=sterics)
     min_distance = [np.inf]
     steps_per_sample = int(round(1.0 / (cfg.frequency * cfg.samples_per_cycle * cfg.dt)))
     n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
@@ -280,7 +266,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                             ckpt, str(z["run_id"]), run_id)
 
     def _min_distance():
-        return min(min_distance[0], sterics.min_distance if sterics else np.inf)
+        return min(min_distance[0], sim.min_steric_distance)
 
     def save_checkpoint():
         atomic_savez(ckpt, run_id=np.array(run_id),

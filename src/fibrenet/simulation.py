@@ -21,7 +21,10 @@ import xarray as xr
 from . import __version__
 from .core.chebyshev import Discretisation, discretisation
 from .core.mobility import local_drag_coefficient
+from .core.chebyshev import interpolation_matrix
+from .core.sterics import steric_forces
 from .core.coupled import (build_preconditioner, implicit_link_correction,
+                           implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
 from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
                          _linearised_link_forces, as_links, validate_link_arrays)
@@ -74,6 +77,46 @@ class Mobility:
             raise ValueError(f"mobility.delta must be finite and >= 0, got {self.delta!r}")
         if not (math.isfinite(self.viscosity) and self.viscosity > 0):
             raise ValueError(f"mobility.viscosity must be > 0, got {self.viscosity!r}")
+
+
+@dataclass(frozen=True)
+class Sterics:
+    """Steric repulsion between fibres (MODEL.md section 6; `core.sterics`).
+
+    Parameters
+    ----------
+    eps0 : float
+        Strength (>= 0): energy density ``(eps0/a^2) erfc(r/(delta sqrt 2))``.
+    delta : float, optional
+        Kernel width (default: the fibre radius).
+    scheme : {"implicit", "explicit"}
+        ``"explicit"``: the forces at the assembly configuration, like any
+        external force (stable only for ``dt`` below about ``0.02 / eps0 x
+        2e-3`` at a = 0.008, BENCHMARKS.md 3c).  ``"implicit"``: the same
+        forces plus, for every contact (`core.sterics.StericContacts`), the
+        linearised change of the contact force with the step's motion, in
+        the coupled solve with the implicit links: a contact acts like a
+        link between the two contact points with the summed
+        positive-semidefinite pair Hessian as its stiffness.
+    contact_bin : int
+        Coarse points per contact bin (`core.sterics.CONTACT_BIN`).
+    """
+
+    eps0: float
+    delta: float | None = None
+    scheme: str = "implicit"
+    contact_bin: int = 4
+
+    def __post_init__(self):
+        if not (math.isfinite(self.eps0) and self.eps0 >= 0):
+            raise ValueError(f"sterics.eps0 must be finite and >= 0, got {self.eps0!r}")
+        if self.delta is not None and not (math.isfinite(self.delta) and self.delta > 0):
+            raise ValueError(f"sterics.delta must be positive, got {self.delta!r}")
+        if self.scheme not in ("implicit", "explicit"):
+            raise ValueError(f"sterics.scheme must be 'implicit' or 'explicit', "
+                             f"got {self.scheme!r}")
+        if int(self.contact_bin) < 1:
+            raise ValueError(f"sterics.contact_bin must be >= 1, got {self.contact_bin!r}")
 
 
 def straight_fibres(midpoints, directions, n_tangent: int = 12, length: float = 1.0) -> np.ndarray:
@@ -210,6 +253,11 @@ class Simulation:
         it a fibre pulled with tension T is stable only for dt T below about
         0.05 (backward Euler), which stretched networks at large strain
         exceed.
+    sterics : Sterics, optional
+        Steric repulsion between fibres in the Lees-Edwards box of side
+        ``box`` (required then); its stress is the mechanism ``"steric"``
+        (after ``"crosslink"``) and `min_steric_distance` records the
+        closest approach of quadrature points of different fibres.
     theta : float
         Implicitness of ``crank_nicolson`` in [0.5, 1) (a theta-method: the
         assembly configuration is extrapolated to ``t_n + theta dt``).  0.5 is
@@ -229,7 +277,7 @@ class Simulation:
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
                  time_scheme: str = "backward_euler", theta: float = 0.5,
-                 implicit_tension: bool = True):
+                 implicit_tension: bool = True, sterics: Sterics | None = None):
         X = np.asarray(positions, dtype=float)
         if X.ndim != 3 or X.shape[2] != 3:
             raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
@@ -294,7 +342,20 @@ class Simulation:
         self._xmp_prev = None
         self._setup_links(links, crosslink_stiffness, box, link_scheme, solver_rtol,
                           solver_max_iter, X.shape[0], n_tangent)
+        if sterics is not None:
+            if not isinstance(sterics, Sterics):
+                raise ValueError(f"sterics must be a fibrenet.Sterics, got {type(sterics)!r}")
+            if box is None or not (math.isfinite(box) and box > 0):
+                raise ValueError(f"box must be a positive number when sterics are on, "
+                                 f"got {box!r}")
+            self.box = float(box)
+        self.sterics = sterics
+        #: closest approach of steric quadrature points of different fibres so far
+        self.min_steric_distance = math.inf
+        #: the same at the last step's assembly configuration
+        self.last_steric_distance = math.inf
         self.mechanisms = (FIBRE_MECHANISMS + (("crosslink",) if self.links is not None else ())
+                           + (("steric",) if sterics is not None else ())
                            + (tuple(external_mechanisms) if external_force is not None else ()))
         self.time = float(time)
         self._time0 = float(time)
@@ -327,7 +388,11 @@ class Simulation:
         self.last_velocity = np.zeros((n, n_tangent + 1, 3))
         self._status = np.zeros(n, dtype=np.int64)
         self._n_clamped = np.zeros(n, dtype=np.int64)
-        self._n_link_mech = 1 if self.links is not None else 0
+        self._n_link_mech = ((1 if self.links is not None else 0)
+                             + (1 if sterics is not None else 0))
+        self._steric_mech = 1 if self.links is not None else 0
+        #: contacts of the last implicit-steric step
+        self.last_contact_count = 0
         self._zero_force = np.zeros((n, n_tangent + 1, 3))
         self.clamped_total = 0
         na = 2 * n_tangent + 3
@@ -337,11 +402,14 @@ class Simulation:
         self._alpha = np.zeros((n, na))
         self._LG = np.zeros((n, n3, n3))
         self._V = np.zeros((n, na, 3))
-        if self._n_links and self.link_scheme == "implicit":
+        implicit_sterics = sterics is not None and sterics.scheme == "implicit"
+        if (self._n_links and self.link_scheme == "implicit") or implicit_sterics:
             self._P = np.zeros((n, na, na))
-            self._hess = np.zeros((self._n_links, 3, 3))
-            self._J = np.zeros((self._n_links, 2, 3, na))
-            self._end_start, self._ends = link_ends_by_fibre(self.links.fibres, n)
+            nl = self._n_links if self.link_scheme == "implicit" else 0
+            self._hess = np.zeros((nl, 3, 3))
+            self._J = np.zeros((nl, 2, 3, na))
+            self._end_start, self._ends = link_ends_by_fibre(
+                self.links.fibres if nl else np.zeros((0, 2), dtype=np.int64), n)
             self._RuChi = np.ascontiguousarray(self.disc.R_uniform @ self.disc.chi)
         self.solver_iterations = 0
         self.solver_solves = 0
@@ -522,9 +590,14 @@ class Simulation:
                              self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
                              self.groups)
             forces = forces + link_force
+        contact = None
+        if self.sterics is not None:
+            X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
+            forces, contact = self._steric_forces(X_a, tau_b, xmp_b, tau_a, xmp_a, g_a,
+                                                  self.flow.strain(t_t), forces, other)
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
-        if not implicit and self._fused_step:
+        if not implicit and contact is None and self._fused_step:
             # independent fibres: the whole step in one pass (fused kernel,
             # bitwise the same as the split kernels below)
             step_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
@@ -542,7 +615,7 @@ class Simulation:
         else:
             self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
                              implicit, r_a if implicit else None, f_lin if implicit else None,
-                             other)
+                             contact, other)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         if not (np.all(np.isfinite(self._tau_new)) and np.all(np.isfinite(self._xmp_new))):
@@ -564,10 +637,52 @@ class Simulation:
             self._n_clamped[:] = 0
         return self._fibre_stress / self.volume, other
 
+    def _steric_forces(self, X_a, tau_b, xmp_b, tau_a, xmp_a, g_a, g_t, forces, other):
+        """Steric forces at the assembly configuration (added to ``forces``, a new
+        array) and their stress (into ``other``).  Implicit sterics also add
+        each contact's offset term ``-h (r_t - r_a)`` (base configuration and
+        target strain, as `links._linearised_link_forces`) and return the
+        contact pairs for the coupled solve (None if there are none)."""
+        st = self.sterics
+        d = self.disc
+        implicit = st.scheme == "implicit"
+        out = steric_forces(X_a, d, self.box, g_a, self.radius, st.eps0, st.delta,
+                            groups=self.groups, n_groups=self.n_groups, energy=False,
+                            contacts=implicit, contact_bin=st.contact_bin)
+        res, con = out if implicit else (out, None)
+        self.last_steric_distance = res.min_distance
+        self.min_steric_distance = min(self.min_steric_distance, res.min_distance)
+        # the kernel normalises by the box volume; the simulation by self.volume
+        other[:, self._steric_mech] = res.stress * (self.box ** 3 / self.volume)
+        forces = forces + res.forces
+        self.last_contact_count = 0 if con is None else len(con.fibres)
+        if not self.last_contact_count:
+            return forces, None
+        nc = len(con.fibres)
+        n_pos = d.s_position.shape[0]
+        rows = interpolation_matrix(d.s_position, con.s.reshape(-1)).reshape(nc, 2, n_pos)
+        rows = np.ascontiguousarray(rows)
+        Xa_c = np.einsum("lem,lemk->lek", rows, X_a[con.fibres])
+        if tau_b is tau_a and xmp_b is xmp_a:
+            e = np.zeros((nc, 3))
+        else:
+            X_b = positions_from_state(tau_b, xmp_b, d.chi)
+            dX = np.einsum("lem,lemk->lek", rows, X_b[con.fibres]) - Xa_c
+            e = dX[:, 0] - dX[:, 1]
+        # the image of a contact across the gradient boundary moves with the strain
+        e[:, 0] -= self.box * con.image_y * (g_t - g_a)
+        f_off = -np.einsum("lab,lb->la", con.hess, e)
+        scatter_pair_forces(con.fibres, rows, f_off, forces)
+        r = Xa_c[:, 0] - Xa_c[:, 1] - con.offset
+        return forces, {"fibres": con.fibres, "hess": np.ascontiguousarray(con.hess),
+                        "rows": rows, "row_chi": np.ascontiguousarray(rows @ d.chi),
+                        "r": np.ascontiguousarray(r), "f": f_off}
+
     def _split_step(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
-                    implicit, r_a, f_lin, other):
-        """The step as three kernels, with the coupled solve of implicit links (or
-        independent per-fibre solves) between assembly and update."""
+                    implicit, r_a, f_lin, contact, other):
+        """The step as three kernels, with the coupled solve of implicit links and
+        steric contacts (or independent per-fibre solves) between assembly and
+        update.  ``contact``: the implicit steric contacts of `_steric_forces`."""
         d = self.disc
         lk = self.links
         assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
@@ -580,14 +695,44 @@ class Simulation:
         if self.implicit_tension:
             add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
                                   tau_b, d.chi, theta * h, self._tension)
-        if implicit:
-            self._coupled_solve(t0, theta * h)
-            link_force_impl = np.zeros_like(self._zero_force)
-            dforce = np.empty((self._n_links, 3))
-            implicit_link_correction(lk.fibres, lk.sites, self._hess, self._J, d.R_uniform,
-                                     self._alpha, theta * h, link_force_impl, dforce)
-            forces = forces + link_force_impl
-            other[:, 0] = self._link_stress(r_a, f_lin + dforce)
+        if implicit or contact is not None:
+            nl = self._n_links if implicit else 0
+            if contact is None:
+                pairs = None
+                fibres_all, hess_all, J_all = (self.links.fibres, self._hess, self._J)
+                end_start, ends = self._end_start, self._ends
+            else:
+                # links and contacts as one list of point pairs (links first)
+                nc = len(contact["fibres"])
+                if nl:
+                    fibres_all = np.concatenate([lk.fibres, contact["fibres"]])
+                    hess_all = np.concatenate([self._hess, contact["hess"]])
+                    row_chi = np.concatenate([self._RuChi[lk.sites], contact["row_chi"]])
+                else:
+                    fibres_all, hess_all = contact["fibres"], contact["hess"]
+                    row_chi = contact["row_chi"]
+                J_all = np.empty((nl + nc, 2, 3, self._A.shape[1]))
+                end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
+                pairs = (row_chi,)
+            self._coupled_solve(t0, theta * h, fibres_all, hess_all, J_all, end_start, ends,
+                                pairs)
+            force_impl = np.zeros_like(self._zero_force)
+            if nl:
+                dforce = np.empty((nl, 3))
+                implicit_link_correction(lk.fibres, lk.sites, hess_all[:nl], J_all[:nl],
+                                         d.R_uniform, self._alpha, theta * h, force_impl,
+                                         dforce)
+                other[:, 0] = self._link_stress(r_a, f_lin + dforce)
+            if contact is not None:
+                df = np.empty((len(contact["fibres"]), 3))
+                implicit_pair_correction(contact["fibres"], contact["hess"], J_all[nl:],
+                                         self._alpha, theta * h, df)
+                scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
+                out = np.zeros((self.n_groups, 3, 3))
+                _link_stress_by_group(contact["r"], contact["f"] + df, contact["fibres"],
+                                      self.groups, 1.0 / self.volume, out)
+                other[:, self._steric_mech] += out
+            forces = forces + force_impl
         else:
             solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
             self._check_status(t0)
@@ -656,20 +801,24 @@ class Simulation:
                       else "constrained solve failed (matrix not positive definite)")
             raise FibreBlowUp(self.step_count, t0, f, reason)
 
-    def _coupled_solve(self, t0, coupling_dt):
-        """Implicit links: PCG on all fibres' alphas (see core.coupled), with the
-        link Hessian blocks already in ``self._hess``."""
-        lk = self.links
-        site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, self._J)
-        bad = build_preconditioner(self._A, self._hess, self._J, coupling_dt,
-                                   self._end_start, self._ends, self._P)
+    def _coupled_solve(self, t0, coupling_dt, fibres, hess, J, end_start, ends, pairs):
+        """PCG on all fibres' alphas (see core.coupled) for the point pairs
+        ``fibres`` (implicit links, then steric contacts) with Hessian blocks
+        ``hess``; J receives the point Jacobians (from the links' sites, or
+        from ``pairs = (row_chi,)`` when there are contacts)."""
+        if pairs is None:
+            lk = self.links
+            site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J)
+        else:
+            point_jacobians(fibres, pairs[0], self._V, self.n_tangent, J)
+        bad = build_preconditioner(self._A, hess, J, coupling_dt, end_start, ends, self._P)
         if bad >= 0:
             raise FibreBlowUp(self.step_count, t0, bad, "preconditioner block not positive "
                                                         "definite")
         # warm start: the previous step's alpha (the first step: block-Jacobi)
         if self.step_count == 0 or not np.all(np.isfinite(self._alpha)):
             self._alpha[:] = 0.0
-        its, res = pcg(self._A, lk.fibres, self._hess, self._J, self._end_start, self._ends,
+        its, res = pcg(self._A, fibres, hess, J, end_start, ends,
                        self._rhs, coupling_dt, self._P, self._alpha, self.solver_rtol,
                        self.solver_max_iter)
         if its < 0:

@@ -277,3 +277,49 @@ def implicit_link_correction(link_fibres, link_sites, hess, J, R_u, alpha, dt,
             for a in range(3):
                 force_out[i, m, a] += R_u[p, m] * link_force_out[l, a]
                 force_out[j, m, a] -= R_u[q, m] * link_force_out[l, a]
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH)
+def point_jacobians(pair_fibres, row_chi, V, n_tan, J):
+    """``J[l, e]`` (3 x n_alpha) of arbitrary points: `site_jacobians` with the
+    row ``(R chi)`` of each end given (``row_chi`` (n, 2, N+1)) instead of a
+    uniform site, e.g. the contact points of implicit sterics."""
+    na = V.shape[1]
+    for l in prange(pair_fibres.shape[0]):
+        for e in range(2):
+            f = pair_fibres[l, e]
+            for a in range(3):
+                for c in range(na):
+                    J[l, e, a, c] = row_chi[l, e, _kc(c, n_tan)] * V[f, c, a]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def scatter_pair_forces(pair_fibres, rows, f, force_out):
+    """Add ``+f_l`` on end 0 and ``-f_l`` on end 1 of every pair to the nodal
+    forces, through each end's interpolation row (``rows`` (n, 2, N+1):
+    node values -> the point; its transpose spreads a point force).  Serial,
+    in pair order (deterministic)."""
+    n_pos = rows.shape[2]
+    for l in range(pair_fibres.shape[0]):
+        i = pair_fibres[l, 0]
+        j = pair_fibres[l, 1]
+        for m in range(n_pos):
+            for a in range(3):
+                force_out[i, m, a] += rows[l, 0, m] * f[l, a]
+                force_out[j, m, a] -= rows[l, 1, m] * f[l, a]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def implicit_pair_correction(pair_fibres, hess, J, alpha, dt, df_out):
+    """``df_l = -dt h_l (J_li alpha_i - J_lj alpha_j)``: the solved implicit
+    force change of each pair (on end 0), as in `implicit_link_correction`."""
+    vi = np.empty(3)
+    vj = np.empty(3)
+    for l in range(pair_fibres.shape[0]):
+        _site_velocity(J[l, 0], alpha[pair_fibres[l, 0]], vi)
+        _site_velocity(J[l, 1], alpha[pair_fibres[l, 1]], vj)
+        for a in range(3):
+            acc = 0.0
+            for b in range(3):
+                acc += hess[l, a, b] * (vi[b] - vj[b])
+            df_out[l, a] = -dt * acc

@@ -86,6 +86,7 @@ from .periodic import _check_box, _check_strain, _wrap_coordinate, reduce_strain
 __all__ = [
     "CUTOFF_FACTOR",
     "StericResult",
+    "StericContacts",
     "steric_cutoff",
     "pair_energy",
     "upsampled_points",
@@ -104,6 +105,10 @@ RESOLVED_SPACING = 1.0
 CUTOFF_FACTOR = 4.0
 
 _SQRT2 = math.sqrt(2.0)
+
+#: placeholders for the contact-record arguments of `_steric_two_level` when
+#: no records are wanted (fine_s, rec_int, rec_real)
+_NO_RECORDS = (np.zeros(0), np.zeros((0, 7), dtype=np.int64), np.zeros((0, 12)))
 
 
 # ---------------------------------------------------------------------------
@@ -175,7 +180,7 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
 @njit(cache=True)
 def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
                       strain, prefactor, delta, r_cut, coarse_cut, max_cells, with_energy,
-                      force_out, stress_out):
+                      force_out, stress_out, with_contacts, fine_s, rec_int, rec_real):
     """Steric forces on fine points, their pairs found through coarse points.
 
     Each fine point belongs to one coarse point (the nearest along its fibre):
@@ -189,6 +194,18 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     the sum is the same as over all fine pairs, at the cost of the coarse
     search plus the close coarse pairs.
 
+    With ``with_contacts``, every coarse pair holding a fine pair within the
+    cut-off also writes a *contact record* for the implicit treatment
+    (`steric_contacts`): ``rec_int[k] = (fibre P, fibre Q, image n_x, n_y,
+    n_z, coarse P, coarse Q)`` and ``rec_real[k] = (H_xx, H_xy, H_xz, H_yy,
+    H_yz, H_zz, weight, weight s_P, weight s_Q, o_x, o_y, o_z)``: the
+    positive-semidefinite part ``sum e''(r) w w r_hat r_hat^T`` of the pair
+    Hessian (for the erfc kernel e'' >= 0 and the transverse part
+    ``e'(r)/r`` < 0 is the part dropped), its trace ("weight") and the
+    trace-weighted arc lengths ``fine_s`` of the two sides, and the lab
+    offset ``o`` of Q's image (``r = Y_P - Y_Q - o``).  Returns -1 for the
+    record count if ``rec_int`` is too short.
+
     Each physical coarse pair is visited once: (P, Q, image) with P < Q, or
     P = Q (a point and its own periodic image) with the image positive in
     lexicographic order.  Its fine pairs add the full energy, +F to P's fine
@@ -196,6 +213,7 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     in a fixed order: bitwise deterministic.  ``force_out`` (n_fine, 3) is
     overwritten.  Returns (energy, min distance); the energy (an erfc per
     pair, a third of the kernel's time) only if ``with_energy``, else 0.
+    Returns (energy, min distance, number of contact records).
     """
     n_c = Yc.shape[0]
     g = strain
@@ -209,6 +227,13 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     inv_2d2 = 0.5 / (delta * delta)
     energy = 0.0
     min_d2 = np.inf
+    n_rec = 0
+    cap = rec_int.shape[0] if with_contacts else 0
+    inv_d2 = 1.0 / (delta * delta)
+    n_c_per = 0
+    if with_contacts:
+        # coarse points per fibre (fibres stored consecutively, equal counts)
+        n_c_per = n_c // (coarse_fibre[n_c - 1] + 1)
     for p in range(Yf.shape[0]):
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0
@@ -267,6 +292,16 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                         s20 = 0.0
                         s21 = 0.0
                         s22 = 0.0
+                        h00 = 0.0
+                        h01 = 0.0
+                        h02 = 0.0
+                        h11 = 0.0
+                        h12 = 0.0
+                        h22 = 0.0
+                        wsum = 0.0
+                        wsP = 0.0
+                        wsQ = 0.0
+                        hit = False
                         for pf in range(fine_start[P], fine_start[P + 1]):
                             wP = fine_weight[pf]
                             fx = 0.0
@@ -290,6 +325,20 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                     c_f = dprefactor * math.exp(-r2 * inv_2d2) * ww / r
                                 else:
                                     c_f = 0.0
+                                hit = True
+                                if with_contacts:
+                                    # e''(r) w w r_hat r_hat^T = (c_f / delta^2) r r^T
+                                    c_h = c_f * inv_d2
+                                    h00 += c_h * rx * rx
+                                    h01 += c_h * rx * ry
+                                    h02 += c_h * rx * rz
+                                    h11 += c_h * ry * ry
+                                    h12 += c_h * ry * rz
+                                    h22 += c_h * rz * rz
+                                    tr = c_h * r2
+                                    wsum += tr
+                                    wsP += tr * fine_s[pf]
+                                    wsQ += tr * fine_s[qf]
                                 gx = c_f * rx
                                 gy = c_f * ry
                                 gz = c_f * rz
@@ -311,6 +360,32 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                             force_out[pf, 0] += fx
                             force_out[pf, 1] += fy
                             force_out[pf, 2] += fz
+                        if with_contacts and hit and wsum > 0.0:
+                            if n_rec >= cap:
+                                n_rec = -1
+                                with_contacts = False
+                            else:
+                                rec_int[n_rec, 0] = fP
+                                rec_int[n_rec, 1] = coarse_fibre[Q]
+                                rec_int[n_rec, 2] = m0
+                                rec_int[n_rec, 3] = m1
+                                rec_int[n_rec, 4] = m2
+                                rec_int[n_rec, 5] = P - fP * n_c_per
+                                rec_int[n_rec, 6] = Q - coarse_fibre[Q] * n_c_per
+                                rr = rec_real[n_rec]
+                                rr[0] = h00
+                                rr[1] = h01
+                                rr[2] = h02
+                                rr[3] = h11
+                                rr[4] = h12
+                                rr[5] = h22
+                                rr[6] = wsum
+                                rr[7] = wsP
+                                rr[8] = wsQ
+                                rr[9] = ox
+                                rr[10] = oy
+                                rr[11] = oz
+                                n_rec += 1
                         # -(1/V) r F^T of the pair, half to each fibre's group
                         for gg in (gP, gQ):
                             stress_out[gg, 0, 0] += h * s00
@@ -322,12 +397,64 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                             stress_out[gg, 2, 0] += h * s20
                             stress_out[gg, 2, 1] += h * s21
                             stress_out[gg, 2, 2] += h * s22
-    return energy, math.sqrt(min_d2)
+    return energy, math.sqrt(min_d2), n_rec
 
 
 # ---------------------------------------------------------------------------
 # public API
 # ---------------------------------------------------------------------------
+
+class StericContacts(NamedTuple):
+    """Contact elements of the implicit steric treatment (`steric_contacts`).
+
+    One row per contact: ``fibres`` (nc, 2) the two fibres, ``s`` (nc, 2) the
+    contact points' arc lengths on each (Hessian-weighted centroids of the
+    close point pairs), ``hess`` (nc, 3, 3) the summed positive-semidefinite
+    pair Hessian, ``offset`` (nc, 3) the lab offset of the second fibre's
+    periodic image (``r = X_i(s_i) - X_j(s_j) - offset``) and ``image_y``
+    (nc,) its image count across the gradient direction (the offset moves
+    by ``L image_y dg`` in x when the strain changes by dg).
+    """
+
+    fibres: np.ndarray
+    s: np.ndarray
+    hess: np.ndarray
+    offset: np.ndarray
+    image_y: np.ndarray
+
+
+#: coarse points (~r_c apart) per contact bin along each fibre: a bin is
+#: about 4 r_c = 16 delta of arc, so a crossing at more than ~15 degrees is
+#: one or two contacts (seed-1 network: 3942 contacts at 1283 links; 5764
+#: with bins of 2, 1813 with one contact per fibre pair)
+CONTACT_BIN = 4
+
+
+def _merge_contact_records(rec_int, rec_real, n_rec, bin_size):
+    """Sum the coarse-pair records of one fibre pair, image and arc-length bin."""
+    ri = rec_int[:n_rec]
+    rr = rec_real[:n_rec]
+    key = np.column_stack([ri[:, :5], ri[:, 5] // bin_size, ri[:, 6] // bin_size])
+    order = np.lexsort(key.T[::-1])
+    key = key[order]
+    rr = rr[order]
+    new = np.ones(n_rec, dtype=bool)
+    new[1:] = np.any(key[1:] != key[:-1], axis=1)
+    first = np.flatnonzero(new)
+    sums = np.add.reduceat(rr[:, :9], first, axis=0) if n_rec else np.zeros((0, 9))
+    nc = len(first)
+    hess = np.empty((nc, 3, 3))
+    hess[:, 0, 0] = sums[:, 0]
+    hess[:, 0, 1] = hess[:, 1, 0] = sums[:, 1]
+    hess[:, 0, 2] = hess[:, 2, 0] = sums[:, 2]
+    hess[:, 1, 1] = sums[:, 3]
+    hess[:, 1, 2] = hess[:, 2, 1] = sums[:, 4]
+    hess[:, 2, 2] = sums[:, 5]
+    s_c = np.column_stack([sums[:, 7] / sums[:, 6], sums[:, 8] / sums[:, 6]])
+    return StericContacts(np.ascontiguousarray(key[first, :2]), np.ascontiguousarray(s_c),
+                          hess, np.ascontiguousarray(rr[first, 9:12]),
+                          np.ascontiguousarray(key[first, 3]))
+
 
 class StericResult(NamedTuple):
     """Output of :func:`steric_forces` (unpacks as a 4-tuple)."""
@@ -424,7 +551,7 @@ def steric_grid(discretisation, delta: float, grid: str = "resolved",
 
 
 def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_cut,
-               max_cells, with_energy):
+               max_cells, with_energy, with_contacts=False, bin_size=CONTACT_BIN):
     """`_steric_two_level` on the resolved grid; None if the coarse cut-off
     does not fit the box (the caller then sums directly)."""
     nf = X.shape[0]
@@ -454,20 +581,38 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     w = np.ascontiguousarray(np.tile(w_fine, nf), dtype=np.float64)
     f_pts = np.empty_like(Yf_flat)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
-    energy, dmin = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp, box, g,
-                                     prefactor, delta, r_cut, coarse_cut, max_cells,
-                                     with_energy, f_pts, stress)
+    if with_contacts:
+        fine_s = np.tile(np.linspace(0.0, length, n_f), nf)
+        cap = max(1024, 4 * nf * n_c)
+    else:
+        fine_s, rec_int, rec_real = _NO_RECORDS
+    while True:
+        if with_contacts:
+            rec_int = np.empty((cap, 7), dtype=np.int64)
+            rec_real = np.empty((cap, 12))
+        energy, dmin, n_rec = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp,
+                                                box, g, prefactor, delta, r_cut, coarse_cut,
+                                                max_cells, with_energy, f_pts, stress,
+                                                with_contacts, fine_s, rec_int, rec_real)
+        if n_rec >= 0:
+            break
+        cap *= 4                       # rare: more close coarse pairs than guessed
+        stress[:] = 0.0
     if not with_energy:
         energy = np.nan
     forces = np.matmul(E_fine.T, f_pts.reshape(nf, n_f, 3))
-    return StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
+    res = StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
+    if with_contacts:
+        return res, _merge_contact_records(rec_int, rec_real, n_rec, bin_size)
+    return res
 
 
 def steric_forces(positions, discretisation, box: float, strain: float, radius: float,
                   eps0: float, delta: float | None = None, groups=None,
                   n_groups=None, *, grid: str = "resolved", spacing: float | None = None,
                   method: str = "two_level", energy: bool = True,
-                  max_cells: int | None = None) -> StericResult:
+                  max_cells: int | None = None, contacts: bool = False,
+                  contact_bin: int = CONTACT_BIN):
     """Steric repulsion forces, energy, stress and closest approach.
 
     Parameters
@@ -510,6 +655,11 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         Cap on the number of cells of the cell list (default
         ``max(8 n_points, 2^20)``, a few MB).  Coarser cells give the same
         result, only with more distance checks.
+    contacts : bool
+        Also return the contact elements of the implicit treatment
+        (`StericContacts`; resolved grid only): the coarse pairs with a point
+        pair within the cut-off, summed per fibre pair, image and bins of
+        ``contact_bin`` coarse points along each fibre.
 
     Returns
     -------
@@ -518,7 +668,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         ``energy``; ``stress`` (n_groups, 3, 3); ``min_distance``, the
         smallest distance between quadrature points of different fibres (or
         of a fibre and its own periodic image) found within the cut-off,
-        ``inf`` if no pair is that close.
+        ``inf`` if no pair is that close.  With ``contacts``, a tuple
+        ``(StericResult, StericContacts)``.
 
     Raises
     ------
@@ -554,9 +705,13 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         max_cells = max(8 * nf * n_up, 1 << 20)
     elif int(max_cells) < 1:
         raise ValueError(f"max_cells must be >= 1, got {max_cells!r}")
+    contact_bin = int(contact_bin)
+    if contacts and (grid != "resolved" or contact_bin < 1):
+        raise ValueError("contacts need the resolved grid and contact_bin >= 1")
     if grid == "resolved" and method == "two_level":
         res = _two_level(X, E_up, w_pts, discretisation.length, grp, ng, box, g,
-                         eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy))
+                         eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy),
+                         bool(contacts), contact_bin)
         if res is not None:
             return res
     # direct: a cell list over all points, every point its own coarse point
@@ -564,11 +719,27 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     point_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_up)
     point_weight = np.ascontiguousarray(np.tile(w_pts, nf), dtype=np.float64)
     f_pts = np.empty_like(Y)
+    if contacts:
+        fine_s = np.tile(np.linspace(0.0, discretisation.length, n_up), nf)
+        cap = max(1024, 64 * nf * n_up)
+        records = (fine_s, np.empty((cap, 7), dtype=np.int64), np.empty((cap, 12)))
+    else:
+        records = _NO_RECORDS
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
-    e, dmin = _steric_two_level(Y, point_fibre, Y, point_weight, np.arange(nf * n_up + 1),
-                                grp, box, g, eps0 / radius ** 2, delta, r_cut, r_cut,
-                                int(max_cells), bool(energy), f_pts, stress)
+    e, dmin, n_rec = _steric_two_level(Y, point_fibre, Y, point_weight,
+                                       np.arange(nf * n_up + 1), grp, box, g,
+                                       eps0 / radius ** 2, delta, r_cut, r_cut,
+                                       int(max_cells), bool(energy), f_pts, stress,
+                                       bool(contacts), *records)
     # F_X = E_up^T f_Y per fibre (a batched matmul, no Python loop)
     forces = np.matmul(E_up.T, f_pts.reshape(nf, n_up, 3))
-    return StericResult(np.ascontiguousarray(forces), float(e) if energy else np.nan, stress,
-                        float(dmin))
+    res = StericResult(np.ascontiguousarray(forces), float(e) if energy else np.nan, stress,
+                       float(dmin))
+    if contacts:
+        if n_rec < 0:
+            raise RuntimeError("steric contact records overflowed")
+        # every point is its own coarse point here: bins of the same arc
+        # length as the two-level path's (contact_bin coarse spacings)
+        m = max(1, int(round(r_cut / (discretisation.length / (n_up - 1)))))
+        return res, _merge_contact_records(records[1], records[2], n_rec, contact_bin * m)
+    return res

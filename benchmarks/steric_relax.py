@@ -1,0 +1,75 @@
+"""Implicit sterics on a generated network: relaxation at zero strain, then shear.
+
+Loads a network file, switches on implicit sterics (contacts in the coupled
+solve with the implicit links, BDF2), relaxes it at zero strain for
+``--relax`` time units, then shears it at ``--amplitude`` for ``--cycles``;
+prints, every ``--every`` steps, the closest approach of steric quadrature
+points of different fibres (in units of a), the number of contacts, PCG
+iterations and wall time per step (BENCHMARKS.md section 3f).
+
+    NUMBA_NUM_THREADS=1 python benchmarks/steric_relax.py NETWORK.nc --eps0 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import fibrenet
+from fibrenet.network import Network
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("network")
+    p.add_argument("--eps0", type=float, default=1.0)
+    p.add_argument("--scheme", default="implicit", choices=["implicit", "explicit"])
+    p.add_argument("--dt", type=float, default=2e-3)
+    p.add_argument("--relax", type=float, default=0.1)
+    p.add_argument("--amplitude", type=float, default=1.0)
+    p.add_argument("--cycles", type=float, default=1.0)
+    p.add_argument("--every", type=int, default=25)
+    p.add_argument("--ei", type=float, default=6.557)
+    args = p.parse_args()
+    net = Network.load(args.network)
+    a = net.radius
+    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
+             "rest_lengths": net.rest_lengths}
+
+    def make(flow, positions, t0=0.0):
+        return fibrenet.Simulation(
+            positions, radius=a, bending_stiffness=np.full(net.n_fibres, args.ei), dt=args.dt,
+            flow=flow, length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
+            links=links, crosslink_stiffness=800.0, box=net.box, link_scheme="implicit",
+            time_scheme="bdf2", sterics=fibrenet.Sterics(args.eps0, scheme=args.scheme),
+            time=t0)
+
+    print(f"# eps0 {args.eps0}, scheme {args.scheme}, dt {args.dt}, network {args.network}")
+    print("phase  time  strain  min_dist/a(step)  min_dist/a(so far)  contacts  its  ms/step  "
+          "|sigma_xy|")
+    phases = [("relax", fibrenet.NoFlow(), args.relax),
+              ("shear", fibrenet.OscillatoryShear(args.amplitude), args.cycles)]
+    X = net.positions
+    for name, flow, duration in phases:
+        if duration <= 0:
+            continue
+        sim = make(flow, X)
+        n_steps = int(round(duration / args.dt))
+        t_wall = time.perf_counter()
+        for k in range(1, n_steps + 1):
+            fs, other = sim.step()
+            if k % args.every == 0 or k == n_steps:
+                ms = (time.perf_counter() - t_wall) / args.every * 1e3
+                t_wall = time.perf_counter()
+                sig = fs.sum(axis=0)[:, 0, 1].sum() + other[..., 0, 1].sum()
+                print(f"{name}  {sim.time:.4f}  {sim.strain:+.3f}  "
+                      f"{sim.last_steric_distance / a:.3f}  {sim.min_steric_distance / a:.3f}  "
+                      f"{sim.last_contact_count}  {sim.mean_solver_iterations:.1f}  {ms:.1f}  "
+                      f"{abs(sig):.4g}", flush=True)
+        X = sim.positions
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,156 @@
+"""Implicit steric contacts (core.sterics contacts + the coupled solve)."""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+import fibrenet
+from fibrenet.core.chebyshev import discretisation
+from fibrenet.core.sterics import steric_forces, steric_grid
+from fibrenet.network import random_network
+
+A = 0.008
+# two straight fibres crossing at ~73 degrees, centrelines 0.5 a apart
+X_CROSS = fibrenet.straight_fibres([[0.75, 0.75, 0.75], [0.75, 0.76, 0.75 + 0.5 * A]],
+                                   [[1, 0, 0], [0.3, 1, 0.0]], n_tangent=8)
+
+
+def _relax(scheme, dt, t_end=0.002, eps0=1.0, X=X_CROSS):
+    sim = fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=dt, box=1.5,
+                              sterics=fibrenet.Sterics(eps0=eps0, scheme=scheme),
+                              flow=fibrenet.NoFlow(), sample_interval=dt)
+    gaps = []
+    for _ in range(int(round(t_end / dt))):
+        sim.step()
+        gaps.append(sim.last_steric_distance / A)
+    return sim, np.array(gaps)
+
+
+def test_implicit_sterics_are_first_order_towards_the_explicit_reference():
+    """Two overlapping fibres pushing apart: the implicit contacts converge at first
+    order to the explicit answer at dt = 1e-6 (measured errors 1.8e-4, 8.5e-5,
+    4.3e-5)."""
+    ref = _relax("explicit", 1e-6)[0].positions
+    err = [np.abs(_relax("implicit", dt)[0].positions - ref).max()
+           for dt in (1e-4, 5e-5, 2.5e-5)]
+    assert 1.7 < err[0] / err[1] < 2.3 and 1.7 < err[1] / err[2] < 2.3, err
+    assert err[0] < 5e-4                      # of the fibre length (a = 8e-3)
+
+
+@pytest.mark.parametrize("eps0", [1.0, 10.0])
+def test_implicit_contacts_are_stable_where_explicit_sterics_overshoot(eps0):
+    """dt = 1e-3, 0.5 a apart: explicit sterics throw the fibres beyond the cut-off
+    (4 a) in one step; the implicit contacts separate them monotonically
+    (to within a percent: the contact point moves) and stop inside the range."""
+    _, g_exp = _relax("explicit", 1e-3, t_end=0.01, eps0=eps0)
+    assert not np.isfinite(g_exp[1])              # no pair left within r_c after step 2
+    _, g_imp = _relax("implicit", 1e-3, t_end=0.02, eps0=eps0)
+    assert np.all(np.isfinite(g_imp))
+    assert np.all(np.diff(g_imp) > -0.01 * g_imp[1:])
+    assert 2.0 < g_imp[1] and g_imp[-1] < 4.0
+
+
+def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
+    """Naive reference: every fine point pair of different fibres over 27 images,
+    summed per fibre pair: (PSD Hessian, weight, weight s_i, weight s_j)."""
+    E, w = steric_grid(disc, delta)
+    Y = np.matmul(E, X)
+    s = np.linspace(0.0, disc.length, E.shape[0])
+    pre = eps0 / radius ** 2 * math.sqrt(2 / math.pi) / delta
+    rc = 4.0 * delta
+    out = {}
+    nf = X.shape[0]
+    for i in range(nf):
+        for j in range(i + 1, nf):
+            for n0 in (-1, 0, 1):
+                for n1 in (-1, 0, 1):
+                    for n2 in (-1, 0, 1):
+                        o = box * np.array([n0 + g * n1, n1, n2])
+                        r = Y[i][:, None, :] - Y[j][None, :, :] - o
+                        d = np.linalg.norm(r, axis=2)
+                        m = d < rc
+                        if not m.any():
+                            continue
+                        ww = np.outer(w, w)
+                        c_f = pre * np.exp(-d ** 2 / (2 * delta ** 2)) * ww / np.where(d > 0, d, 1)
+                        c_h = np.where(m, c_f / delta ** 2, 0.0)
+                        H = np.einsum("pq,pqa,pqb->ab", c_h, r, r)
+                        tr = c_h * d ** 2
+                        acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0])
+                        acc[0] += H
+                        acc[1] += tr.sum()
+                        acc[2] += (tr * s[:, None]).sum()
+                        acc[3] += (tr * s[None, :]).sum()
+    return out
+
+
+@pytest.mark.parametrize("method", ["two_level", "direct"])
+def test_contacts_sum_to_the_naive_pair_hessian(method):
+    """Per fibre pair, the contacts' Hessians and Hessian-weighted arc lengths add up
+    to the brute-force sums over every point pair (27 images, sheared box)."""
+    net = random_network(30, box=0.9, n_tangent=8, seed=4, link_cutoff=0.0)
+    disc = discretisation(8)
+    box, g, delta = 0.9, 0.37, A
+    res, con = steric_forces(net.positions, disc, box, g, A, 1.0, contacts=True,
+                             method=method)
+    ref = _brute_contact_sums(net.positions, disc, box, g, delta, 1.0, A)
+    assert len(ref) >= 5
+    got = {}
+    for k, (i, j) in enumerate(con.fibres):
+        key = (min(i, j), max(i, j))
+        wk = np.trace(con.hess[k])
+        si, sj = con.s[k] if i < j else con.s[k][::-1]
+        acc = got.setdefault(key, [np.zeros((3, 3)), 0.0, 0.0, 0.0])
+        acc[0] += con.hess[k]
+        acc[1] += wk
+        acc[2] += wk * si
+        acc[3] += wk * sj
+        # the offset is an image of the lattice sheared by g
+        n1 = con.image_y[k]
+        assert abs(con.offset[k, 1] - box * n1) < 1e-12
+    assert set(got) == set(ref)
+    scale = max(np.abs(v[0]).max() for v in ref.values())
+    for key in ref:
+        assert np.abs(got[key][0] - ref[key][0]).max() < 1e-10 * scale
+        for c in (1, 2, 3):
+            assert abs(got[key][c] - ref[key][c]) < 1e-10 * scale
+    for k in range(len(con.fibres)):
+        assert np.linalg.eigvalsh(con.hess[k]).min() > -1e-12 * scale
+
+
+def test_implicit_sterics_do_not_depend_on_the_thread_count():
+    net = random_network(24, box=1.0, n_tangent=8, seed=2, link_cutoff=0.15)
+    outs = []
+    n0 = numba.get_num_threads()
+    try:
+        for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(t)
+            sim = fibrenet.Simulation(net.positions, radius=A, bending_stiffness=1.0, dt=1e-3,
+                                      links=net.links, crosslink_stiffness=800.0, box=1.0,
+                                      link_scheme="implicit", time_scheme="bdf2",
+                                      sterics=fibrenet.Sterics(1.0),
+                                      flow=fibrenet.OscillatoryShear(1.0))
+            contacts = []
+            stress = []
+            for _ in range(20):
+                fs, other = sim.step()
+                contacts.append(sim.last_contact_count)
+                stress.append(other.copy())
+            outs.append((sim.positions, np.array(stress), contacts))
+    finally:
+        numba.set_num_threads(n0)
+    assert min(outs[0][2]) > 0
+    assert np.array_equal(outs[0][0], outs[1][0])
+    assert np.array_equal(outs[0][1], outs[1][1])
+
+
+def test_sterics_argument_is_validated():
+    with pytest.raises(ValueError, match="eps0"):
+        fibrenet.Sterics(-1.0)
+    with pytest.raises(ValueError, match="scheme"):
+        fibrenet.Sterics(1.0, scheme="semi")
+    with pytest.raises(ValueError, match="box"):
+        fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=1e-3,
+                            sterics=fibrenet.Sterics(1.0))
