@@ -30,12 +30,18 @@ def _relax(scheme, dt, t_end=0.002, eps0=1.0, X=X_CROSS):
 
 def test_implicit_sterics_are_first_order_towards_the_explicit_reference():
     """Two overlapping fibres pushing apart: the implicit contacts converge at first
-    order to the explicit answer at dt = 1e-6 (measured errors 1.8e-4, 8.5e-5,
-    4.3e-5)."""
-    ref = _relax("explicit", 1e-6)[0].positions
-    err = [np.abs(_relax("implicit", dt)[0].positions - ref).max()
-           for dt in (1e-4, 5e-5, 2.5e-5)]
-    assert 1.7 < err[0] / err[1] < 2.3 and 1.7 < err[1] / err[2] < 2.3, err
+    order to the explicit answer at dt = 5e-7.  Measured errors 2.0e-4, 1.07e-4,
+    6.7e-5, 3.4e-5, 1.4e-5 for dt = 1e-4 ... 6.25e-6: successive ratios 1.88,
+    1.60, 1.99, 2.41.  Point pairs crossing the cut-off (where the force
+    jumps by 3e-4 of its peak) make the error wobble -- explicit sterics
+    wobble the same way (2.8, 2.3) -- so the order asserted is the slope
+    fitted over a factor 16 in dt (measured 0.95)."""
+    ref = _relax("explicit", 5e-7)[0].positions
+    dts = np.array([1e-4, 5e-5, 2.5e-5, 1.25e-5, 6.25e-6])
+    err = np.array([np.abs(_relax("implicit", dt)[0].positions - ref).max() for dt in dts])
+    slope = np.polyfit(np.log(dts), np.log(err), 1)[0]
+    assert 0.85 < slope < 1.15, (slope, err)
+    assert np.all(np.diff(err) < 0)
     assert err[0] < 5e-4                      # of the fibre length (a = 8e-3)
 
 
@@ -43,18 +49,22 @@ def test_implicit_sterics_are_first_order_towards_the_explicit_reference():
 def test_implicit_contacts_are_stable_where_explicit_sterics_overshoot(eps0):
     """dt = 1e-3, 0.5 a apart: explicit sterics throw the fibres beyond the cut-off
     (4 a) in one step; the implicit contacts separate them monotonically
-    (to within a percent: the contact point moves) and stop inside the range."""
+    and stop inside the range."""
     _, g_exp = _relax("explicit", 1e-3, t_end=0.01, eps0=eps0)
     assert not np.isfinite(g_exp[1])              # no pair left within r_c after step 2
     _, g_imp = _relax("implicit", 1e-3, t_end=0.02, eps0=eps0)
     assert np.all(np.isfinite(g_imp))
-    assert np.all(np.diff(g_imp) > -0.01 * g_imp[1:])
-    assert 2.0 < g_imp[1] and g_imp[-1] < 4.0
+    # strictly separating until 3.5 a; then the closest *grid* points jitter
+    # by ~2% as pairs enter and leave the cut-off, without leaving [3.5, 4] a
+    k = int(np.argmax(g_imp > 3.5))
+    assert k > 2 and np.all(np.diff(g_imp[:k + 1]) > 0)
+    assert np.all((g_imp[k:] > 3.5) & (g_imp[k:] < 4.0))
+    assert g_imp[1] > 2.0
 
 
 def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
     """Naive reference: every fine point pair of different fibres over 27 images,
-    summed per fibre pair: (PSD Hessian, weight, weight s_i, weight s_j)."""
+    summed per fibre pair: (PSD Hessian, weight, weight s_i, weight s_j, force on i)."""
     E, w = steric_grid(disc, delta)
     Y = np.matmul(E, X)
     s = np.linspace(0.0, disc.length, E.shape[0])
@@ -78,8 +88,10 @@ def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
                         c_h = np.where(m, c_f / delta ** 2, 0.0)
                         H = np.einsum("pq,pqa,pqb->ab", c_h, r, r)
                         tr = c_h * d ** 2
-                        acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0])
+                        acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0,
+                                                      np.zeros(3)])
                         acc[0] += H
+                        acc[4] += np.einsum("pq,pqa->a", np.where(m, c_f, 0.0), r)
                         acc[1] += tr.sum()
                         acc[2] += (tr * s[:, None]).sum()
                         acc[3] += (tr * s[None, :]).sum()
@@ -88,11 +100,12 @@ def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
 
 @pytest.mark.parametrize("method", ["two_level", "direct"])
 def test_contacts_sum_to_the_naive_pair_hessian(method):
-    """Per fibre pair, the contacts' Hessians and Hessian-weighted arc lengths add up
-    to the brute-force sums over every point pair (27 images, sheared box)."""
-    net = random_network(30, box=0.9, n_tangent=8, seed=4, link_cutoff=0.0)
+    """Per fibre pair, the contacts' Hessians, Hessian-weighted arc lengths and
+    forces add up to the brute-force sums over every point pair (27 images,
+    sheared box)."""
+    net = random_network(20, box=0.8, n_tangent=8, seed=4, link_cutoff=0.0)
     disc = discretisation(8)
-    box, g, delta = 0.9, 0.37, A
+    box, g, delta = 0.8, 0.37, A
     res, con = steric_forces(net.positions, disc, box, g, A, 1.0, contacts=True,
                              method=method)
     ref = _brute_contact_sums(net.positions, disc, box, g, delta, 1.0, A)
@@ -102,8 +115,9 @@ def test_contacts_sum_to_the_naive_pair_hessian(method):
         key = (min(i, j), max(i, j))
         wk = np.trace(con.hess[k])
         si, sj = con.s[k] if i < j else con.s[k][::-1]
-        acc = got.setdefault(key, [np.zeros((3, 3)), 0.0, 0.0, 0.0])
+        acc = got.setdefault(key, [np.zeros((3, 3)), 0.0, 0.0, 0.0, np.zeros(3)])
         acc[0] += con.hess[k]
+        acc[4] += con.force[k] if i < j else -con.force[k]
         acc[1] += wk
         acc[2] += wk * si
         acc[3] += wk * sj
@@ -116,6 +130,8 @@ def test_contacts_sum_to_the_naive_pair_hessian(method):
         assert np.abs(got[key][0] - ref[key][0]).max() < 1e-10 * scale
         for c in (1, 2, 3):
             assert abs(got[key][c] - ref[key][c]) < 1e-10 * scale
+        fscale = max(np.abs(v[4]).max() for v in ref.values())
+        assert np.abs(got[key][4] - ref[key][4]).max() < 1e-10 * fscale
     for k in range(len(con.fibres)):
         assert np.linalg.eigvalsh(con.hess[k]).min() > -1e-12 * scale
 

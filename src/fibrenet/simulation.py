@@ -671,10 +671,20 @@ class Simulation:
             e = dX[:, 0] - dX[:, 1]
         # the image of a contact across the gradient boundary moves with the strain
         e[:, 0] -= self.box * con.image_y * (g_t - g_a)
-        f_off = -np.einsum("lab,lb->la", con.hess, e)
+        # implicit stiffness: the contact's PSD Hessian along its force
+        # direction only.  The full PSD sum also stiffens the tangential
+        # directions (sliding of a crossing), where the true force has no
+        # such stiffness; measured to freeze crossings and inflate the stress
+        # 10x at eps0 = 10 (BENCHMARKS.md 3f)
+        fn = np.linalg.norm(con.force, axis=1)
+        n = con.force / np.where(fn > 0, fn, 1.0)[:, None]
+        k_n = np.einsum("la,lab,lb->l", n, con.hess, n)
+        hess = np.ascontiguousarray(np.where(fn > 0, k_n, 0.0)[:, None, None]
+                                    * n[:, :, None] * n[:, None, :])
+        f_off = -np.einsum("lab,lb->la", hess, e)
         scatter_pair_forces(con.fibres, rows, f_off, forces)
         r = Xa_c[:, 0] - Xa_c[:, 1] - con.offset
-        return forces, {"fibres": con.fibres, "hess": np.ascontiguousarray(con.hess),
+        return forces, {"fibres": con.fibres, "hess": hess,
                         "rows": rows, "row_chi": np.ascontiguousarray(rows @ d.chi),
                         "r": np.ascontiguousarray(r), "f": f_off}
 

@@ -108,7 +108,7 @@ _SQRT2 = math.sqrt(2.0)
 
 #: placeholders for the contact-record arguments of `_steric_two_level` when
 #: no records are wanted (fine_s, rec_int, rec_real)
-_NO_RECORDS = (np.zeros(0), np.zeros((0, 7), dtype=np.int64), np.zeros((0, 12)))
+_NO_RECORDS = (np.zeros(0), np.zeros((0, 7), dtype=np.int64), np.zeros((0, 15)))
 
 
 # ---------------------------------------------------------------------------
@@ -198,12 +198,14 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     cut-off also writes a *contact record* for the implicit treatment
     (`steric_contacts`): ``rec_int[k] = (fibre P, fibre Q, image n_x, n_y,
     n_z, coarse P, coarse Q)`` and ``rec_real[k] = (H_xx, H_xy, H_xz, H_yy,
-    H_yz, H_zz, weight, weight s_P, weight s_Q, o_x, o_y, o_z)``: the
+    H_yz, H_zz, weight, weight s_P, weight s_Q, o_x, o_y, o_z, F_x, F_y,
+    F_z)``: the
     positive-semidefinite part ``sum e''(r) w w r_hat r_hat^T`` of the pair
     Hessian (for the erfc kernel e'' >= 0 and the transverse part
     ``e'(r)/r`` < 0 is the part dropped), its trace ("weight") and the
     trace-weighted arc lengths ``fine_s`` of the two sides, and the lab
-    offset ``o`` of Q's image (``r = Y_P - Y_Q - o``).  Returns -1 for the
+    offset ``o`` of Q's image (``r = Y_P - Y_Q - o``) and the summed force
+    on P's points (F).  Returns -1 for the
     record count if ``rec_int`` is too short.
 
     Each physical coarse pair is visited once: (P, Q, image) with P < Q, or
@@ -234,6 +236,13 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     if with_contacts:
         # coarse points per fibre (fibres stored consecutively, equal counts)
         n_c_per = n_c // (coarse_fibre[n_c - 1] + 1)
+    # largest fine-to-coarse distance implied by the coarse cut-off
+    d_own = 0.5 * (coarse_cut - r_cut)
+    pre2 = (r_cut + d_own) * (r_cut + d_own) * (1.0 + 1e-12)
+    max_own = 0
+    for P in range(n_c):
+        max_own = max(max_own, fine_start[P + 1] - fine_start[P])
+    q_sel = np.empty(max(max_own, 1), dtype=np.int64)
     for p in range(Yf.shape[0]):
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0
@@ -246,18 +255,35 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
         c0 = c // (nc1 * nc2)
         fP = coarse_fibre[P]
         gP = fibre_group[fP]
+        # neighbour cell t = c + o wraps at most once (|o| <= 1): a compare
+        # instead of a floor division (which cost half of the search)
         for o0 in range(-1, 2):
             t0 = c0 + o0
-            i0 = t0 // nc0
-            t0 -= i0 * nc0
+            i0 = 0
+            if t0 < 0:
+                i0 = -1
+                t0 += nc0
+            elif t0 >= nc0:
+                i0 = 1
+                t0 -= nc0
             for o1 in range(-1, 2):
                 t1 = c1 + o1
-                i1 = t1 // nc1
-                t1 -= i1 * nc1
+                i1 = 0
+                if t1 < 0:
+                    i1 = -1
+                    t1 += nc1
+                elif t1 >= nc1:
+                    i1 = 1
+                    t1 -= nc1
                 for o2 in range(-1, 2):
                     t2 = c2 + o2
-                    i2 = t2 // nc2
-                    t2 -= i2 * nc2
+                    i2 = 0
+                    if t2 < 0:
+                        i2 = -1
+                        t2 += nc2
+                    elif t2 >= nc2:
+                        i2 = 1
+                        t2 -= nc2
                     cn = (t0 * nc1 + t1) * nc2 + t2
                     for idx in range(start[cn], start[cn + 1]):
                         Q = order[idx]
@@ -301,13 +327,36 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                         wsum = 0.0
                         wsP = 0.0
                         wsQ = 0.0
+                        cfx = 0.0
+                        cfy = 0.0
+                        cfz = 0.0
                         hit = False
+                        # prefilter: only fine points within r_c + d of the
+                        # other coarse point can have a partner within r_c
+                        # (triangle inequality); skipping the others leaves
+                        # the sum and its order unchanged
+                        n_q = 0
+                        for qf in range(fine_start[Q], fine_start[Q + 1]):
+                            vx = Yc[P, 0] - Yf[qf, 0] - ox
+                            vy = Yc[P, 1] - Yf[qf, 1] - oy
+                            vz = Yc[P, 2] - Yf[qf, 2] - oz
+                            if vx * vx + vy * vy + vz * vz < pre2:
+                                q_sel[n_q] = qf
+                                n_q += 1
+                        if n_q == 0:
+                            continue
                         for pf in range(fine_start[P], fine_start[P + 1]):
+                            vx = Yf[pf, 0] - Yc[Q, 0] - ox
+                            vy = Yf[pf, 1] - Yc[Q, 1] - oy
+                            vz = Yf[pf, 2] - Yc[Q, 2] - oz
+                            if vx * vx + vy * vy + vz * vz >= pre2:
+                                continue
                             wP = fine_weight[pf]
                             fx = 0.0
                             fy = 0.0
                             fz = 0.0
-                            for qf in range(fine_start[Q], fine_start[Q + 1]):
+                            for iq in range(n_q):
+                                qf = q_sel[iq]
                                 rx = Yf[pf, 0] - Yf[qf, 0] - ox
                                 ry = Yf[pf, 1] - Yf[qf, 1] - oy
                                 rz = Yf[pf, 2] - Yf[qf, 2] - oz
@@ -360,6 +409,9 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                             force_out[pf, 0] += fx
                             force_out[pf, 1] += fy
                             force_out[pf, 2] += fz
+                            cfx += fx
+                            cfy += fy
+                            cfz += fz
                         if with_contacts and hit and wsum > 0.0:
                             if n_rec >= cap:
                                 n_rec = -1
@@ -385,6 +437,9 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                 rr[9] = ox
                                 rr[10] = oy
                                 rr[11] = oz
+                                rr[12] = cfx
+                                rr[13] = cfy
+                                rr[14] = cfz
                                 n_rec += 1
                         # -(1/V) r F^T of the pair, half to each fibre's group
                         for gg in (gP, gQ):
@@ -413,7 +468,9 @@ class StericContacts(NamedTuple):
     pair Hessian, ``offset`` (nc, 3) the lab offset of the second fibre's
     periodic image (``r = X_i(s_i) - X_j(s_j) - offset``) and ``image_y``
     (nc,) its image count across the gradient direction (the offset moves
-    by ``L image_y dg`` in x when the strain changes by dg).
+    by ``L image_y dg`` in x when the strain changes by dg); ``force`` (nc,
+    3) the summed steric force of the contact's point pairs on the first
+    fibre.
     """
 
     fibres: np.ndarray
@@ -421,6 +478,7 @@ class StericContacts(NamedTuple):
     hess: np.ndarray
     offset: np.ndarray
     image_y: np.ndarray
+    force: np.ndarray
 
 
 #: coarse points (~r_c apart) per contact bin along each fibre: a bin is
@@ -441,7 +499,8 @@ def _merge_contact_records(rec_int, rec_real, n_rec, bin_size):
     new = np.ones(n_rec, dtype=bool)
     new[1:] = np.any(key[1:] != key[:-1], axis=1)
     first = np.flatnonzero(new)
-    sums = np.add.reduceat(rr[:, :9], first, axis=0) if n_rec else np.zeros((0, 9))
+    cols = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14]
+    sums = np.add.reduceat(rr[:, cols], first, axis=0) if n_rec else np.zeros((0, 12))
     nc = len(first)
     hess = np.empty((nc, 3, 3))
     hess[:, 0, 0] = sums[:, 0]
@@ -453,7 +512,8 @@ def _merge_contact_records(rec_int, rec_real, n_rec, bin_size):
     s_c = np.column_stack([sums[:, 7] / sums[:, 6], sums[:, 8] / sums[:, 6]])
     return StericContacts(np.ascontiguousarray(key[first, :2]), np.ascontiguousarray(s_c),
                           hess, np.ascontiguousarray(rr[first, 9:12]),
-                          np.ascontiguousarray(key[first, 3]))
+                          np.ascontiguousarray(key[first, 3]),
+                          np.ascontiguousarray(sums[:, 9:12]))
 
 
 class StericResult(NamedTuple):
@@ -589,7 +649,7 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     while True:
         if with_contacts:
             rec_int = np.empty((cap, 7), dtype=np.int64)
-            rec_real = np.empty((cap, 12))
+            rec_real = np.empty((cap, 15))
         energy, dmin, n_rec = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp,
                                                 box, g, prefactor, delta, r_cut, coarse_cut,
                                                 max_cells, with_energy, f_pts, stress,
@@ -722,7 +782,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     if contacts:
         fine_s = np.tile(np.linspace(0.0, discretisation.length, n_up), nf)
         cap = max(1024, 64 * nf * n_up)
-        records = (fine_s, np.empty((cap, 7), dtype=np.int64), np.empty((cap, 12)))
+        records = (fine_s, np.empty((cap, 7), dtype=np.int64), np.empty((cap, 15)))
     else:
         records = _NO_RECORDS
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
