@@ -191,3 +191,32 @@ def test_cli_missing_network_file(tmp_path, capsys):
     assert main(["shear", str(tmp_path / "nope.nc"), "--out", str(out), "--amplitude", "1"]) == 2
     assert "nope.nc" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_zero_strain_relaxation_before_the_shear(tmp_path):
+    """relax_time: the network relaxes at zero strain first (links at rest length
+    ell, so the random network starts stressed); the residual shear stress
+    falls, the run records it, and an interrupted run resumes (without
+    relaxing again) to the same dataset."""
+    net = random_network(12, box=1.5, n_tangent=8, seed=1, link_cutoff=0.3, rest_length=0.02)
+    assert net.n_links > 3
+    path = tmp_path / "net.nc"
+    net.save(path)
+    cfg = _cfg(cycles=0.02, relax_time=0.005, link_scheme="implicit", dt=1e-4,
+               sterics=True, steric_eps0=0.3)
+    full = run_shear(path, tmp_path / "full.nc", cfg)
+    assert full.attrs["relax_steps"] == 50
+    start, end = full.attrs["relax_shear_stress_start"], full.attrs["relax_shear_stress_end"]
+    assert abs(end) < 0.5 * abs(start)
+    plain = run_shear(path, tmp_path / "plain.nc", _cfg(cycles=0.02, link_scheme="implicit",
+                                                        dt=1e-4, sterics=True,
+                                                        steric_eps0=0.3))
+    assert plain.attrs["relax_steps"] == 0
+    assert not np.array_equal(plain.final_positions.values, full.final_positions.values)
+    out = tmp_path / "part.nc"
+    assert run_shear(path, out, cfg, stop_after_steps=100) is None
+    resumed = run_shear(path, out, cfg)
+    assert np.array_equal(resumed.stress.values, full.stress.values)
+    assert resumed.attrs["relax_shear_stress_end"] == end
+    with pytest.raises(ValueError, match="relax_time"):
+        _cfg(relax_time=-1.0).validate()

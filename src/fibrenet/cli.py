@@ -24,7 +24,8 @@ def _shear(args) -> int:
         samples_per_cycle=args.samples_per_cycle, crosslink_stiffness=args.crosslink_stiffness,
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
-        steric_scheme=args.steric_scheme, link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
+        steric_scheme=args.steric_scheme, relax_time=args.relax_time,
+        link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
@@ -144,6 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--steric-delta", type=float, default=None)
     s.add_argument("--steric-scheme", choices=["implicit", "explicit"], default="implicit",
                    help="implicit: steric contacts linearised in the coupled solve")
+    s.add_argument("--relax-time", type=float, default=0.0,
+                   help="time at zero strain before shearing (removes construction "
+                        "overlaps and residual stress; 0: none)")
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .flow import OscillatoryShear
+from .flow import NoFlow, OscillatoryShear
 from .io import atomic_savez, atomic_write_dataset
 from .network import Network
 from .provenance import provenance
@@ -67,6 +67,10 @@ class ShearConfig:
         ``steric_delta`` its width (default: the fibre radius),
         ``steric_scheme`` "implicit" (contacts in the coupled solve, default)
         or "explicit" (see `fibrenet.Sterics`).
+    relax_time : float
+        Time at zero strain (no flow, links and sterics as in the run) before
+        the shear starts: removes the overlaps and the residual stress a
+        frozen Brownian network carries (BENCHMARKS.md 3f).  0: none.
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
@@ -99,6 +103,7 @@ class ShearConfig:
     steric_eps0: float = 1.0
     steric_delta: float | None = None
     steric_scheme: str = "implicit"
+    relax_time: float = 0.0
     link_scheme: str = "explicit"
     time_scheme: str = "backward_euler"
     theta: float = 0.5
@@ -139,6 +144,9 @@ class ShearConfig:
             raise ValueError(f"link_scheme must be explicit or implicit, got {self.link_scheme!r}")
         if not (math.isfinite(self.steric_eps0) and self.steric_eps0 >= 0):
             raise ValueError(f"steric_eps0 must be >= 0, got {self.steric_eps0!r}")
+        if not (isinstance(self.relax_time, (int, float)) and math.isfinite(self.relax_time)
+                and self.relax_time >= 0):
+            raise ValueError(f"relax_time must be >= 0, got {self.relax_time!r}")
         if self.steric_scheme not in ("explicit", "implicit"):
             raise ValueError(f"steric_scheme must be explicit or implicit, "
                              f"got {self.steric_scheme!r}")
@@ -233,16 +241,22 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     links = {"fibres": net.link_fibres, "sites": net.link_sites,
              "shifts": relabel(net.link_shifts, cfg.direction),
              "rest_lengths": net.rest_lengths}
-    sim = Simulation(relabel(net.positions, cfg.direction), radius=net.radius,
-                     bending_stiffness=ei, dt=cfg.dt, flow=flow,
-                     mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
-                     length=net.length, volume=net.box ** 3, groups=groups,
-                     n_uniform=net.n_uniform, links=links,
-                     crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
-                     link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
-                     theta=cfg.theta, implicit_tension=cfg.implicit_tension,
-                     solver_rtol=cfg.solver_rtol, sterics=sterics)
+
+    def make_sim(positions, flow_):
+        return Simulation(positions, radius=net.radius,
+                          bending_stiffness=ei, dt=cfg.dt, flow=flow_,
+                          mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
+                          length=net.length, volume=net.box ** 3, groups=groups,
+                          n_uniform=net.n_uniform, links=links,
+                          crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
+                          link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
+                          theta=cfg.theta, implicit_tension=cfg.implicit_tension,
+                          solver_rtol=cfg.solver_rtol, sterics=sterics)
+
+    sim = make_sim(relabel(net.positions, cfg.direction), flow)
     min_distance = [np.inf]
+    #: relaxation summary: [steps, sigma_fg at its first step, at its last, min distance]
+    relax_info = np.array([0.0, np.nan, np.nan, np.nan])
     steps_per_sample = int(round(1.0 / (cfg.frequency * cfg.samples_per_cycle * cfg.dt)))
     n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
     n_samples = n_steps // steps_per_sample
@@ -260,10 +274,28 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                 times[:] = z["times"]
                 stress[:] = z["stress"]
                 min_distance[0] = float(z["min_distance"])
+                relax_info = np.array(z["relax_info"])
                 log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
             else:
                 log.warning("checkpoint %s belongs to another run (id %s != %s); ignoring it",
                             ckpt, str(z["run_id"]), run_id)
+
+    if cfg.relax_time > 0 and sim.step_count == 0:
+        # zero-strain relaxation of the frozen network (links and sterics on,
+        # no flow): construction leaves overlaps and a residual stress
+        relax = make_sim(sim.positions, NoFlow())
+        n_relax = int(round(cfg.relax_time / cfg.dt))
+        f_ax = 0                                   # solver frame: flow x, gradient y
+        sig = []
+        for k in range(n_relax):
+            fs, ext = relax.step()
+            if k == 0 or k == n_relax - 1:
+                total = relax.stress_sample(fs, ext).sum(axis=(0, 1))
+                sig.append(float(total[f_ax, 1]))
+        relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
+        log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
+                 "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
+        sim = make_sim(relax.positions, flow)
 
     def _min_distance():
         return min(min_distance[0], sim.min_steric_distance)
@@ -271,7 +303,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     def save_checkpoint():
         atomic_savez(ckpt, run_id=np.array(run_id),
                      **{"sim_" + k: v for k, v in sim.get_state().items()},
-                     times=times, stress=stress, min_distance=np.array(_min_distance()))
+                     times=times, stress=stress, min_distance=np.array(_min_distance()),
+                     relax_info=relax_info)
 
     wall0 = last_ckpt = last_log = _time.perf_counter()
     start_step = sim.step_count
@@ -310,6 +343,11 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
 
     ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
                          network_path)
+    ds.attrs.update({"relax_steps": int(relax_info[0]),
+                     "relax_shear_stress_start": float(relax_info[1]),
+                     "relax_shear_stress_end": float(relax_info[2]),
+                     "relax_min_steric_distance": float(relax_info[3])
+                     if np.isfinite(relax_info[3]) else -1.0})
     ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
     ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
     atomic_write_dataset(ds, out_path)

@@ -69,6 +69,23 @@ def shear_ei(wildcards):
     return " ".join(str(e) for e in config["variants"][wildcards.variant]["ei"])
 
 
+def steric_args():
+    """Sterics and zero-strain relaxation options of `fibrenet shear`.
+
+    One string, and exactly "--no-sterics" with sterics off and no
+    relaxation, so that runs made before these options existed are not
+    rerun by Snakemake's params trigger.
+    """
+    sh = config["shear"]
+    if sh.get("sterics", True):
+        out = (f"--sterics --steric-eps0 {sh.get('steric_eps0', 1.0)} "
+               f"--steric-scheme {sh.get('steric_scheme', 'implicit')}")
+    else:
+        out = "--no-sterics"
+    relax = sh.get("relax_time", 0.0)
+    return out + (f" --relax-time {relax}" if relax else "")
+
+
 def figure_module(name):
     """The figure's plotting module, once it exists (modules land separately).
 

@@ -13,7 +13,7 @@ rule shear:
         samples=config["shear"].get("samples_per_cycle", 100),
         kc=config["shear"].get("crosslink_stiffness", 800.0),
         mobility=config["shear"].get("mobility", "sbt"),
-        sterics="--sterics" if config["shear"].get("sterics", True) else "--no-sterics",
+        sterics=steric_args(),
         scheme=config["shear"].get("link_scheme", "implicit"),
         time_scheme=config["shear"].get("time_scheme", "backward_euler"),
         theta=config["shear"].get("theta", 0.5),

@@ -72,6 +72,9 @@ properties:
       crosslink_stiffness: {type: number, minimum: 0, default: 800.0}
       mobility: {type: string, enum: [sbt, local], default: sbt}
       sterics: {type: boolean, default: true}
+      steric_eps0: {type: number, minimum: 0, default: 1.0}
+      steric_scheme: {type: string, enum: [implicit, explicit], default: implicit}
+      relax_time: {type: number, minimum: 0, default: 0.0}
       link_scheme: {type: string, enum: [explicit, implicit], default: implicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}
