@@ -90,9 +90,11 @@ def main():
             continue
         sim = make(flow, X, eps0)
         n_steps = int(round(duration / args.dt))
-        t_wall = time.perf_counter()
+        t_wall = t_phase = time.perf_counter()
+        per_step = np.empty(n_steps)
         for k in range(1, n_steps + 1):
             fs, other = sim.step()
+            per_step[k - 1] = sim.last_steric_distance / a
             if k % args.every == 0 or k == n_steps:
                 ms = (time.perf_counter() - t_wall) / args.every * 1e3
                 t_wall = time.perf_counter()
@@ -102,6 +104,11 @@ def main():
                       f"{sim.last_contact_count}  {sim.mean_solver_iterations:.1f}  {ms:.1f}  "
                       f"{abs(sig):.4g}", flush=True)
         X = sim.positions
+        q = np.quantile(per_step, [0.0, 0.01, 0.1, 0.5])
+        print(f"# {name}: {n_steps} steps, {time.perf_counter() - t_phase:.1f} s; closest "
+              f"approach per step / a: min {q[0]:.3f}, 1% {q[1]:.3f}, 10% {q[2]:.3f}, median "
+              f"{q[3]:.3f}; steps below 1 a: {np.mean(per_step < 1):.1%}, below 2 a: "
+              f"{np.mean(per_step < 2):.1%}", flush=True)
         if abs(sim.strain) < 1e-9:
             linked = set(map(tuple, np.sort(net.link_fibres, axis=1)))
             for w in (1.0, 2.0):

@@ -84,8 +84,11 @@ def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
                         if not m.any():
                             continue
                         ww = np.outer(w, w)
-                        c_f = pre * np.exp(-d ** 2 / (2 * delta ** 2)) * ww / np.where(d > 0, d, 1)
-                        c_h = np.where(m, c_f / delta ** 2, 0.0)
+                        inv_d = 1 / np.where(d > 0, d, 1)
+                        gauss = np.exp(-d ** 2 / (2 * delta ** 2))
+                        # force-shifted kernel; e'' is the erfc's
+                        c_f = pre * (gauss - np.exp(-0.5 * (rc / delta) ** 2)) * ww * inv_d
+                        c_h = np.where(m, pre * gauss * ww * inv_d / delta ** 2, 0.0)
                         H = np.einsum("pq,pqa,pqb->ab", c_h, r, r)
                         tr = c_h * d ** 2
                         acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0,
@@ -170,3 +173,32 @@ def test_sterics_argument_is_validated():
     with pytest.raises(ValueError, match="box"):
         fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=1e-3,
                             sterics=fibrenet.Sterics(1.0))
+
+
+@pytest.mark.parametrize("linearise", ["current", "assembly"])
+def test_bdf2_sterics_converge_for_both_linearisation_points(linearise):
+    """BDF2 with the contacts linearised at X^n or at the extrapolated assembly
+    configuration: both converge to the explicit small-dt answer (two
+    overlapping fibres in oscillatory shear, t = 0.004).  Measured errors for
+    dt = 2e-4 ... 1.25e-5: 4.0e-4, 1.8e-4, 1.2e-4, 7.7e-5, 3.9e-5 (current)
+    and 3.6e-4, 1.8e-4, 1.4e-4, 9.0e-5, 4.6e-5 (assembly); backward Euler
+    shows the same ratios (2.1, 1.5, 1.6, 2.0), so the pre-asymptotic wobble
+    is the contacts', not the time scheme's.  First order (not second: the
+    clipped Hessian), asserted on the finest halving."""
+    def run(scheme, dt, lin):
+        sim = fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=dt, box=1.5,
+                                  sterics=fibrenet.Sterics(1.0, scheme=scheme, linearise=lin),
+                                  flow=fibrenet.OscillatoryShear(1.0), time_scheme="bdf2",
+                                  sample_interval=dt)
+        for _ in range(int(round(0.004 / dt))):
+            sim.step()
+        return sim.positions
+
+    ref = run("explicit", 5e-7, "assembly")
+    dts = np.array([1e-4, 5e-5, 2.5e-5, 1.25e-5])
+    err = np.array([np.abs(run("implicit", dt, linearise) - ref).max() for dt in dts])
+    assert np.all(np.diff(err) < 0), err
+    assert 1.7 < err[-2] / err[-1] < 2.3, err
+    assert err[0] < 3e-4
+    with pytest.raises(ValueError, match="linearise"):
+        fibrenet.Sterics(1.0, linearise="midpoint")

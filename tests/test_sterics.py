@@ -15,6 +15,20 @@ DISC = discretisation(N, 3, 1.0)
 EPS0 = 1e-3
 
 
+def e_hat(rho, delta):
+    """The force-shifted erfc kernel without its prefactor (0 with zero slope at r_c)."""
+    rc = 4 * delta
+    g_c = np.sqrt(2 / np.pi) / delta * np.exp(-0.5 * (rc / delta) ** 2)
+    return erfc(rho / (delta * np.sqrt(2))) - erfc(rc / (delta * np.sqrt(2))) - (rc - rho) * g_c
+
+
+def f_hat(rho, delta):
+    """-d e_hat / d rho (>= 0, zero at r_c)."""
+    rc = 4 * delta
+    return np.sqrt(2 / np.pi) / delta * (np.exp(-0.5 * (rho / delta) ** 2)
+                                         - np.exp(-0.5 * (rc / delta) ** 2))
+
+
 def random_fibres(n, seed, bend=0.05):
     rng = np.random.default_rng(seed)
     s = DISC.s_position
@@ -66,10 +80,9 @@ def brute_force(X, strain, radius, delta, groups=None, n_groups=None):
         if not mask.any():
             continue
         dmin = min(dmin, d[mask].min())
-        e = np.where(mask, pre * (erfc(d / (delta * np.sqrt(2))) - ecut) * ww, 0.0)
+        e = np.where(mask, pre * e_hat(d, delta) * ww, 0.0)
         energy += 0.5 * e.sum()
-        mag = np.where(mask, pre * np.sqrt(2 / np.pi) / delta
-                       * np.exp(-d ** 2 / (2 * delta ** 2)) * ww / np.where(d > 0, d, 1), 0.0)
+        mag = np.where(mask, pre * f_hat(d, delta) * ww / np.where(d > 0, d, 1), 0.0)
         fP = mag[:, :, None] * r                       # force on P from each Q
         f += fP.sum(axis=1)
         s = -0.5 / BOX ** 3 * np.einsum("pqa,pqb->pab", r, fP)
@@ -85,9 +98,16 @@ def test_pair_energy_is_repulsive_erfc_and_truncated():
     assert steric_cutoff(a) == pytest.approx(0.04)
     ecut = erfc(2 * np.sqrt(2))
     assert ecut == pytest.approx(6.3e-5, rel=0.01)
-    np.testing.assert_allclose(e[:3], 2.0 / a ** 2 * (erfc(r[:3] / (a * np.sqrt(2))) - ecut))
+    g_c = np.sqrt(2 / np.pi) / a * np.exp(-8.0)
+    np.testing.assert_allclose(e[:3], 2.0 / a ** 2 * (erfc(r[:3] / (a * np.sqrt(2))) - ecut
+                                                      - (0.04 - r[:3]) * g_c))
     assert np.all(np.diff(e) <= 0)                       # decreasing: repulsive
-    assert e[3] == pytest.approx(0.0, abs=1e-3 * e[0])   # continuous at r_c
+    assert e[3] == pytest.approx(0.0, abs=1e-9 * e[0])   # continuous at r_c
+    # and so is the force (force-shifted): the slope just inside r_c vanishes
+    h = 1e-6
+    slope = (pair_energy(0.04 - h, a, 2.0) - pair_energy(0.04 - 2 * h, a, 2.0)) / h
+    # (the unshifted force would leave 3.4e-4 of the peak force here)
+    assert abs(slope) < 1e-6 * 2.0 / a ** 2 * np.sqrt(2 / np.pi) / a
     assert e[4] == 0.0 and e[5] == 0.0
 
 
@@ -226,9 +246,7 @@ def _exact_crossing_energy(r, radius, eps0, delta):
     from scipy.integrate import quad
 
     rc = steric_cutoff(delta)
-    ecut = erfc(rc / (delta * np.sqrt(2)))
-    val, _ = quad(lambda p: (erfc(p / (delta * np.sqrt(2))) - ecut) * p, r, rc,
-                  epsabs=0, epsrel=1e-13)
+    val, _ = quad(lambda p: e_hat(p, delta) * p, r, rc, epsabs=0, epsrel=1e-13)
     return eps0 / radius ** 2 * 2 * np.pi * val
 
 
@@ -238,10 +256,9 @@ def _exact_parallel_energy(r, radius, eps0, delta, length=1.0):
     from scipy.integrate import quad
 
     rc = steric_cutoff(delta)
-    ecut = erfc(rc / (delta * np.sqrt(2)))
     umax = np.sqrt(max(rc ** 2 - r ** 2, 0.0))
-    val, _ = quad(lambda u: (length - u) * (erfc(np.hypot(r, u) / (delta * np.sqrt(2)))
-                                            - ecut), 0.0, umax, epsabs=0, epsrel=1e-13)
+    val, _ = quad(lambda u: (length - u) * e_hat(np.hypot(r, u), delta), 0.0, umax,
+                  epsabs=0, epsrel=1e-13)
     return eps0 / radius ** 2 * 2 * val
 
 

@@ -100,12 +100,22 @@ class Sterics:
         positive-semidefinite pair Hessian as its stiffness.
     contact_bin : int
         Coarse points per contact bin (`core.sterics.CONTACT_BIN`).
+    linearise : {"current", "assembly"}
+        Where the steric forces are evaluated and linearised: at the current
+        state X^n, or at the step's assembly configuration (the
+        extrapolation ``2 X^n - X^{n-1}`` of BDF2, the extrapolated midpoint
+        of Crank-Nicolson; the same as X^n for backward Euler).  The
+        extrapolation overshoots into stiff contacts: with BDF2 at dt = 2e-3
+        and eps0 = 10 "assembly" let fibres come within 0.02 a, "current"
+        kept them about 2 a apart (BENCHMARKS.md 3f).  Both are consistent;
+        "current" is first order in the steric force's Hessian error.
     """
 
     eps0: float
     delta: float | None = None
     scheme: str = "implicit"
     contact_bin: int = 4
+    linearise: str = "current"
 
     def __post_init__(self):
         if not (math.isfinite(self.eps0) and self.eps0 >= 0):
@@ -115,6 +125,9 @@ class Sterics:
         if self.scheme not in ("implicit", "explicit"):
             raise ValueError(f"sterics.scheme must be 'implicit' or 'explicit', "
                              f"got {self.scheme!r}")
+        if self.linearise not in ("current", "assembly"):
+            raise ValueError(f"sterics.linearise must be 'current' or 'assembly', "
+                             f"got {self.linearise!r}")
         if int(self.contact_bin) < 1:
             raise ValueError(f"sterics.contact_bin must be >= 1, got {self.contact_bin!r}")
 
@@ -592,8 +605,14 @@ class Simulation:
             forces = forces + link_force
         contact = None
         if self.sterics is not None:
-            X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
-            forces, contact = self._steric_forces(X_a, tau_b, xmp_b, tau_a, xmp_a, g_a,
+            if self.sterics.linearise == "current":
+                # about X^n: robust for stiff contacts (see `Sterics`)
+                tau_l, xmp_l, g_l = self.tau, self.xmp, g0
+                X_l = positions_from_state(tau_l, xmp_l, d.chi)
+            else:
+                X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
+                tau_l, xmp_l, g_l, X_l = tau_a, xmp_a, g_a, X_a
+            forces, contact = self._steric_forces(X_l, tau_b, xmp_b, tau_l, xmp_l, g_l,
                                                   self.flow.strain(t_t), forces, other)
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
@@ -638,11 +657,12 @@ class Simulation:
         return self._fibre_stress / self.volume, other
 
     def _steric_forces(self, X_a, tau_b, xmp_b, tau_a, xmp_a, g_a, g_t, forces, other):
-        """Steric forces at the assembly configuration (added to ``forces``, a new
-        array) and their stress (into ``other``).  Implicit sterics also add
-        each contact's offset term ``-h (r_t - r_a)`` (base configuration and
-        target strain, as `links._linearised_link_forces`) and return the
-        contact pairs for the coupled solve (None if there are none)."""
+        """Steric forces at the linearisation configuration X_a (state tau_a,
+        xmp_a, strain g_a), added to ``forces`` (a new array), and their
+        stress (into ``other``).  Implicit sterics also add each contact's
+        offset term ``-h (r_t - r_a)`` (base configuration and target strain,
+        as `links._linearised_link_forces`) and return the contact pairs for
+        the coupled solve (None if there are none)."""
         st = self.sterics
         d = self.disc
         implicit = st.scheme == "implicit"

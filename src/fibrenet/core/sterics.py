@@ -7,18 +7,22 @@ Energy, with ``Y = E_up X`` the upsampled centreline points of every fibre and
     E = sum_{pairs of distinct fibres, all periodic images}
             sum_k sum_m  e(|Y_ik - Y_jm|) w_k w_m
 
-    e(r) = (eps0 / a^2) [ erfc(r / (delta sqrt 2)) - erfc(r_c / (delta sqrt 2)) ]   (r < r_c)
+    e(r) = (eps0 / a^2) [ erfc(r / (delta sqrt 2)) - erfc(r_c / (delta sqrt 2))
+                          - (r_c - r) g_c ]                                         (r < r_c)
     e(r) = 0                                                                          (r >= r_c)
 
 **erfc, not erf.**  The design note (MODEL.md 6) writes ``erf``; that grows
 with distance and would make fibres *attract*.  The repulsive, decaying
 kernel is ``erfc``.
 
-**Truncation.**  Pairs are cut off at ``r_c = 4 delta`` and the energy is
-shifted by its value at ``r_c`` so it is continuous there.  The shift is
-``erfc(2 sqrt 2) = 6.3e-5`` of the contact value ``e(0)``; the force keeps a
-jump at r_c of ``exp(-8) = 3.4e-4`` of its largest value
-``(eps0/a^2) sqrt(2/pi) / delta``.
+**Truncation.**  Pairs are cut off at ``r_c = 4 delta`` with a *shifted
+force*: ``-e'(r) + e'(r_c)``, and the energy shifted to match
+(``e -> e - e(r_c) - (r - r_c) e'(r_c)``), so energy and force are both
+continuous at r_c.  The shifts are ``erfc(2 sqrt 2) = 6.3e-5`` of the
+contact value ``e(0)`` and ``exp(-8) = 3.4e-4`` of the largest force
+``(eps0/a^2) sqrt(2/pi) / delta``.  (Until session 5 only the energy was
+shifted; the force jump at r_c then made the time-step error of steric
+runs wobble as point pairs crossed the cut-off.)
 
 Periodic images: a fibre interacts with every image of every *other* fibre,
 and also with the images ``n != 0`` of itself (a different physical fibre
@@ -224,6 +228,9 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     inv_s = 1.0 / (delta * math.sqrt(2.0))
     dprefactor = prefactor * math.sqrt(2.0 / math.pi) / delta
     e_cut = math.erfc(r_cut * inv_s)
+    # force shift: the force density is -e'(r) + e'(r_c), zero at r_c
+    exp_cut = math.exp(-0.5 * r_cut * r_cut / (delta * delta))
+    g_cut = math.sqrt(2.0 / math.pi) / delta * exp_cut
     rc2 = r_cut * r_cut
     cc2 = coarse_cut * coarse_cut
     inv_2d2 = 0.5 / (delta * delta)
@@ -368,16 +375,17 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                 r = math.sqrt(r2)
                                 ww = wP * fine_weight[qf]
                                 if with_energy:
-                                    energy += prefactor * (math.erfc(r * inv_s) - e_cut) * ww
-                                if r > 0.0:
-                                    # -de/dr > 0: repulsive
-                                    c_f = dprefactor * math.exp(-r2 * inv_2d2) * ww / r
-                                else:
-                                    c_f = 0.0
+                                    energy += prefactor * (math.erfc(r * inv_s) - e_cut
+                                                           - (r_cut - r) * g_cut) * ww
+                                ex = math.exp(-r2 * inv_2d2)
+                                inv_r = 1.0 / r if r > 0.0 else 0.0
+                                # -de/dr > 0: repulsive
+                                c_f = dprefactor * (ex - exp_cut) * ww * inv_r
                                 hit = True
                                 if with_contacts:
-                                    # e''(r) w w r_hat r_hat^T = (c_f / delta^2) r r^T
-                                    c_h = c_f * inv_d2
+                                    # e''(r) w w r_hat r_hat^T (the force shift
+                                    # is linear in r: e'' is the erfc's)
+                                    c_h = dprefactor * ex * ww * inv_r * inv_d2
                                     h00 += c_h * rx * rx
                                     h01 += c_h * rx * ry
                                     h02 += c_h * rx * rz
@@ -547,8 +555,10 @@ def pair_energy(r, radius: float, eps0: float, delta: float | None = None) -> np
     Returns
     -------
     ndarray
-        ``(eps0/a^2) [erfc(r/(delta sqrt 2)) - erfc(r_c/(delta sqrt 2))]`` for
-        ``r < r_c = 4 delta``, 0 beyond.
+        ``(eps0/a^2) [erfc(r/(delta sqrt 2)) - erfc(r_c/(delta sqrt 2)) -
+        (r_c - r) g_c]`` for ``r < r_c = 4 delta``, 0 beyond, with ``g_c =
+        sqrt(2/pi)/delta exp(-r_c^2/(2 delta^2))`` (force-shifted: energy and
+        force vanish at r_c).
     """
     from scipy.special import erfc
 
@@ -556,7 +566,8 @@ def pair_energy(r, radius: float, eps0: float, delta: float | None = None) -> np
     r = np.asarray(r, dtype=np.float64)
     rc = steric_cutoff(delta)
     pre = float(eps0) / float(radius) ** 2
-    e = pre * (erfc(r / (delta * _SQRT2)) - math.erfc(rc / (delta * _SQRT2)))
+    g_cut = math.sqrt(2.0 / math.pi) / delta * math.exp(-0.5 * (rc / delta) ** 2)
+    e = pre * (erfc(r / (delta * _SQRT2)) - math.erfc(rc / (delta * _SQRT2)) - (rc - r) * g_cut)
     return np.where(r < rc, e, 0.0)
 
 
