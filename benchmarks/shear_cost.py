@@ -5,8 +5,9 @@ For random networks at the paper's density (300 fibres in a cube of side 1.5;
 wall time per fibre-step of
 
 * the bare core step (no links, no sterics),
-* links explicit + sterics (the `fibrenet shear` configuration),
-* links implicit (coupled PCG) + sterics,
+* links explicit + sterics explicit,
+* links implicit (coupled PCG) + sterics implicit (contacts in the PCG; the
+  workflow's schemes),
 
 and the time spent in the link-force and steric kernels alone, so that their
 linear scaling with the number of fibres can be read off.
@@ -25,8 +26,7 @@ from fibrenet.core.links import link_forces
 from fibrenet.core.sterics import steric_forces
 from fibrenet.flow import OscillatoryShear
 from fibrenet.network import random_network
-from fibrenet.shear import _Sterics, ShearConfig
-from fibrenet.simulation import Simulation
+from fibrenet.simulation import Simulation, Sterics
 
 
 def per_fibre_step(sim, n_steps):
@@ -59,7 +59,6 @@ def main():
         net = random_network(nf, box=box, n_tangent=12, n_uniform=3, seed=1, link_cutoff=0.1,
                              rest_length="initial")
         flow = OscillatoryShear(1.0)
-        cfg = ShearConfig(sterics=True)
         n_steps = max(2, 6000 // nf)
         base = dict(radius=net.radius, bending_stiffness=6.557, dt=1e-4, flow=flow,
                     volume=box ** 3, groups=net.groups)
@@ -67,14 +66,13 @@ def main():
         res = {}
         for scheme in ("explicit", "implicit"):
             sim = Simulation(net.positions, links=net.links, crosslink_stiffness=800.0, box=box,
-                             link_scheme=scheme, external_force=_Sterics(net, cfg, flow, net.groups),
-                             external_mechanisms=("steric",), **base)
+                             link_scheme=scheme, sterics=Sterics(1.0, scheme=scheme), **base)
             res[scheme] = (per_fibre_step(sim, n_steps), sim.mean_solver_iterations)
         X = net.positions
         t_link = kernel_time(lambda: link_forces(X, net.links, net.discretisation, 800.0, box, 0.3,
                                                  groups=net.groups))
         t_ster = kernel_time(lambda: steric_forces(X, net.discretisation, box, 0.3, net.radius,
-                                                   1.0, groups=net.groups))
+                                                   1.0, groups=net.groups, energy=False))
         e, i = res["explicit"], res["implicit"]
         print(f"| {nf} | {net.n_links} | {core:.1f} | {e[0]:.1f} | {e[0] / core:.2f} | "
               f"{i[0]:.1f} | {i[0] / core:.2f} | {i[1]:.1f} | {t_link * 1e3:.2f} | "

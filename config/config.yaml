@@ -47,11 +47,17 @@ shear:
   # crank_nicolson crumples generated networks (BENCHMARKS.md s.3d).
   time_scheme: bdf2
   mobility: sbt                # sbt (local drag + finite part) or local
-  # Off until calibrated: with eps0 = 1, delta = a and dt = 1e-3 on a random
-  # 300-fibre network the steric stress dominates (|sigma_xy| up to 4.4e3 vs
-  # 20 without) while fibres still come within 1.6e-4 (MODEL.md asks for
-  # >= ~2a = 0.016); random networks also start with overlaps.
+  # Sterics: implicit contacts (BENCHMARKS.md s.3f). With eps0 = 10 and a
+  # zero-strain relaxation of 0.1 first they keep fibres ~2a apart at
+  # gamma_0 = 1 (median closest approach 2.4a) as MODEL.md asks, but they
+  # change the moduli (G'_1 at 5% strain ~2x) and cost ~3.7x, so the
+  # reproduction as run is without them; to include them set
+  # sterics: true, steric_eps0: 10.0, relax_time: 0.1
   sterics: false
+  steric_eps0: 10.0
+  steric_scheme: implicit
+  # time at zero strain before each shear run (0: none)
+  relax_time: 0.0
 
 # Strain-amplitude sweep (target `sweep`): one variant, seed and direction.
 sweep:
