@@ -99,7 +99,8 @@ class Sterics:
         link between the two contact points with the summed
         positive-semidefinite pair Hessian as its stiffness.
     contact_bin : int
-        Coarse points per contact bin (`core.sterics.CONTACT_BIN`).
+        Length of a contact bin along each fibre in units of the cut-off
+        4 delta (`core.sterics.CONTACT_BIN`).
     linearise : {"current", "assembly"}
         Where the steric forces are evaluated and linearised: at the current
         state X^n, or at the step's assembly configuration (the

@@ -111,8 +111,9 @@ CUTOFF_FACTOR = 4.0
 _SQRT2 = math.sqrt(2.0)
 
 #: placeholders for the contact-record arguments of `_steric_two_level` when
-#: no records are wanted (fine_s, rec_int, rec_real)
-_NO_RECORDS = (np.zeros(0), np.zeros((0, 7), dtype=np.int64), np.zeros((0, 15)))
+#: no records are wanted (fine_s, coarse_pos, rec_int, rec_real)
+_NO_RECORDS = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 7), dtype=np.int64),
+               np.zeros((0, 15)))
 
 
 # ---------------------------------------------------------------------------
@@ -181,10 +182,21 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
     return W, M, nc0, nc1, nc2, cell_of, start, order
 
 
+@njit(cache=True, inline="always")
+def _neighbour_cell(t, n):
+    """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
+    if t < 0:
+        return t + n, -1
+    if t >= n:
+        return t - n, 1
+    return t, 0
+
+
 @njit(cache=True)
 def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
                       strain, prefactor, delta, r_cut, coarse_cut, max_cells, with_energy,
-                      force_out, stress_out, with_contacts, fine_s, rec_int, rec_real):
+                      force_out, stress_out, with_contacts, fine_s, coarse_pos, rec_int,
+                      rec_real):
     """Steric forces on fine points, their pairs found through coarse points.
 
     Each fine point belongs to one coarse point (the nearest along its fibre):
@@ -207,7 +219,8 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     positive-semidefinite part ``sum e''(r) w w r_hat r_hat^T`` of the pair
     Hessian (for the erfc kernel e'' >= 0 and the transverse part
     ``e'(r)/r`` < 0 is the part dropped), its trace ("weight") and the
-    trace-weighted arc lengths ``fine_s`` of the two sides, and the lab
+    trace-weighted arc lengths ``fine_s`` of the two sides (``coarse_pos``:
+    each coarse point's index along its fibre), and the lab
     offset ``o`` of Q's image (``r = Y_P - Y_Q - o``) and the summed force
     on P's points (F).  Returns -1 for the
     record count if ``rec_int`` is too short.
@@ -239,10 +252,6 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     n_rec = 0
     cap = rec_int.shape[0] if with_contacts else 0
     inv_d2 = 1.0 / (delta * delta)
-    n_c_per = 0
-    if with_contacts:
-        # coarse points per fibre (fibres stored consecutively, equal counts)
-        n_c_per = n_c // (coarse_fibre[n_c - 1] + 1)
     # largest fine-to-coarse distance implied by the coarse cut-off
     d_own = 0.5 * (coarse_cut - r_cut)
     pre2 = (r_cut + d_own) * (r_cut + d_own) * (1.0 + 1e-12)
@@ -262,35 +271,13 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
         c0 = c // (nc1 * nc2)
         fP = coarse_fibre[P]
         gP = fibre_group[fP]
-        # neighbour cell t = c + o wraps at most once (|o| <= 1): a compare
-        # instead of a floor division (which cost half of the search)
+        # neighbour cell t = c + o wraps at most once (|o| <= 1)
         for o0 in range(-1, 2):
-            t0 = c0 + o0
-            i0 = 0
-            if t0 < 0:
-                i0 = -1
-                t0 += nc0
-            elif t0 >= nc0:
-                i0 = 1
-                t0 -= nc0
+            t0, i0 = _neighbour_cell(c0 + o0, nc0)
             for o1 in range(-1, 2):
-                t1 = c1 + o1
-                i1 = 0
-                if t1 < 0:
-                    i1 = -1
-                    t1 += nc1
-                elif t1 >= nc1:
-                    i1 = 1
-                    t1 -= nc1
+                t1, i1 = _neighbour_cell(c1 + o1, nc1)
                 for o2 in range(-1, 2):
-                    t2 = c2 + o2
-                    i2 = 0
-                    if t2 < 0:
-                        i2 = -1
-                        t2 += nc2
-                    elif t2 >= nc2:
-                        i2 = 1
-                        t2 -= nc2
+                    t2, i2 = _neighbour_cell(c2 + o2, nc2)
                     cn = (t0 * nc1 + t1) * nc2 + t2
                     for idx in range(start[cn], start[cn + 1]):
                         Q = order[idx]
@@ -430,8 +417,8 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
                                 rec_int[n_rec, 2] = m0
                                 rec_int[n_rec, 3] = m1
                                 rec_int[n_rec, 4] = m2
-                                rec_int[n_rec, 5] = P - fP * n_c_per
-                                rec_int[n_rec, 6] = Q - coarse_fibre[Q] * n_c_per
+                                rec_int[n_rec, 5] = coarse_pos[P]
+                                rec_int[n_rec, 6] = coarse_pos[Q]
                                 rr = rec_real[n_rec]
                                 rr[0] = h00
                                 rr[1] = h01
@@ -489,17 +476,29 @@ class StericContacts(NamedTuple):
     force: np.ndarray
 
 
-#: coarse points (~r_c apart) per contact bin along each fibre: a bin is
-#: about 4 r_c = 16 delta of arc, so a crossing at more than ~15 degrees is
-#: one or two contacts (seed-1 network: 3942 contacts at 1283 links; 5764
-#: with bins of 2, 1813 with one contact per fibre pair)
+#: length of a contact bin along each fibre, in units of r_c (16 delta): a
+#: crossing at more than ~15 degrees is one or two contacts (seed-1 network:
+#: 3942 contacts at 1283 links; 5764 with half the length, 1813 with one
+#: contact per fibre pair)
 CONTACT_BIN = 4
+
+#: coarse point spacing of the two-level search, in units of r_c: 2 r_c is
+#: about 15% faster than r_c (300 and 3000 fibres) and 1.5 r_c in between
+_COARSE_FACTOR = 2.0
 
 
 def _merge_contact_records(rec_int, rec_real, n_rec, bin_size):
     """Sum the coarse-pair records of one fibre pair, image and arc-length bin."""
-    ri = rec_int[:n_rec]
-    rr = rec_real[:n_rec]
+    ri = rec_int[:n_rec].copy()
+    rr = rec_real[:n_rec].copy()
+    # one orientation per fibre pair (first fibre the lower index), so that the
+    # records of a contact merge whatever order the search met them in:
+    # swapping the sides negates the image, the offset and the force
+    flip = ri[:, 0] > ri[:, 1]
+    ri[flip] = ri[flip][:, [1, 0, 2, 3, 4, 6, 5]]
+    ri[flip, 2:5] *= -1
+    rr[flip] = rr[flip][:, [0, 1, 2, 3, 4, 5, 6, 8, 7, 9, 10, 11, 12, 13, 14]]
+    rr[flip, 9:15] *= -1
     key = np.column_stack([ri[:, :5], ri[:, 5] // bin_size, ri[:, 6] // bin_size])
     order = np.lexsort(key.T[::-1])
     key = key[order]
@@ -631,7 +630,7 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     # coarse points: every m-th fine point, m ~ r_c / spacing (so the coarse
     # cut-off is about 2 r_c); each fine point goes to the nearest coarse
     # point along the fibre (ties to the lower one)
-    m = max(1, int(round(r_cut / (length / (n_f - 1)))))
+    m = max(1, int(round(_COARSE_FACTOR * r_cut / (length / (n_f - 1)))))
     coarse_idx = np.unique(np.append(np.arange(0, n_f, m), n_f - 1))
     owner = np.argmin(np.abs(np.arange(n_f)[:, None] - coarse_idx[None, :]), axis=1)
     # the largest distance (in space, so exact for any stretch of the
@@ -648,15 +647,16 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     # point, in arc order
     Yc = np.ascontiguousarray(Yf[:, coarse_idx].reshape(nf * n_c, 3))
     coarse_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_c)
+    coarse_pos = np.tile(np.arange(n_c, dtype=np.int64), nf)
     Yf_flat = np.ascontiguousarray(Yf.reshape(nf * n_f, 3))
     w = np.ascontiguousarray(np.tile(w_fine, nf), dtype=np.float64)
+    fine_s = np.tile(np.linspace(0.0, length, n_f), nf)
     f_pts = np.empty_like(Yf_flat)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     if with_contacts:
-        fine_s = np.tile(np.linspace(0.0, length, n_f), nf)
         cap = max(1024, 4 * nf * n_c)
     else:
-        fine_s, rec_int, rec_real = _NO_RECORDS
+        _, _, rec_int, rec_real = _NO_RECORDS
     while True:
         if with_contacts:
             rec_int = np.empty((cap, 7), dtype=np.int64)
@@ -664,7 +664,8 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
         energy, dmin, n_rec = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp,
                                                 box, g, prefactor, delta, r_cut, coarse_cut,
                                                 max_cells, with_energy, f_pts, stress,
-                                                with_contacts, fine_s, rec_int, rec_real)
+                                                with_contacts, fine_s, coarse_pos, rec_int,
+                                                rec_real)
         if n_rec >= 0:
             break
         cap *= 4                       # rare: more close coarse pairs than guessed
@@ -674,7 +675,10 @@ def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_c
     forces = np.matmul(E_fine.T, f_pts.reshape(nf, n_f, 3))
     res = StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
     if with_contacts:
-        return res, _merge_contact_records(rec_int, rec_real, n_rec, bin_size)
+        # bin_size is in units of r_c; coarse points are m fine spacings apart
+        spacing = length / (n_f - 1)
+        bin_coarse = max(1, int(round(bin_size * r_cut / (m * spacing))))
+        return res, _merge_contact_records(rec_int, rec_real, n_rec, bin_coarse)
     return res
 
 
@@ -730,7 +734,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         Also return the contact elements of the implicit treatment
         (`StericContacts`; resolved grid only): the coarse pairs with a point
         pair within the cut-off, summed per fibre pair, image and bins of
-        ``contact_bin`` coarse points along each fibre.
+        ``contact_bin`` r_c (cut-off lengths) along each fibre.
 
     Returns
     -------
@@ -793,7 +797,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     if contacts:
         fine_s = np.tile(np.linspace(0.0, discretisation.length, n_up), nf)
         cap = max(1024, 64 * nf * n_up)
-        records = (fine_s, np.empty((cap, 7), dtype=np.int64), np.empty((cap, 15)))
+        records = (fine_s, np.tile(np.arange(n_up, dtype=np.int64), nf),
+                   np.empty((cap, 7), dtype=np.int64), np.empty((cap, 15)))
     else:
         records = _NO_RECORDS
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
@@ -812,5 +817,5 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         # every point is its own coarse point here: bins of the same arc
         # length as the two-level path's (contact_bin coarse spacings)
         m = max(1, int(round(r_cut / (discretisation.length / (n_up - 1)))))
-        return res, _merge_contact_records(records[1], records[2], n_rec, contact_bin * m)
+        return res, _merge_contact_records(records[2], records[3], n_rec, contact_bin * m)
     return res

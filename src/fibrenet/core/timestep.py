@@ -203,24 +203,27 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
     # result does not depend on the chunking or the thread count)
     n_chunks = (nf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunks):
-        M = np.empty((n3, n3))
-        work = np.empty((n3, n3))
-        Y = np.empty((n3, n_alpha))
-        HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
-        _pair_products(E_up, HH)
-        wab = np.empty((6, E_up.shape[0]))
-        X = np.empty((n_pos, 3))
-        tau_up = np.empty((Tup.shape[0], 3))
-        tau_pos = np.empty((n_pos, 3))
-        xss = np.empty((n_pos, 3))
-        force = np.empty((n_pos, 3))
-        z = np.empty(n3)
+        M, work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z = _assembly_scratch(
+            n_pos, E_up, Tup.shape[0])
         for f in range(chunk * CHUNK, min(nf, (chunk + 1) * CHUNK)):
             _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                           use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau,
                           bending_tau, T2, Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos,
                           A_out[f], rhs_out[f], LG_out[f], V_out[f], status, n_clamped, M,
                           work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z)
+
+
+@njit(cache=True)
+def _assembly_scratch(n_pos, E_up, n_tau_up):
+    """Per-chunk work arrays of `_assemble_one` (all overwritten per fibre) and
+    the fixed node-pair products HH of `_pair_products`."""
+    n3 = 3 * n_pos
+    n_alpha = 2 * (n_pos - 1) + 3
+    HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
+    _pair_products(E_up, HH)
+    return (np.empty((n3, n3)), np.empty((n3, n3)), np.empty((n3, n_alpha)), HH,
+            np.empty((6, E_up.shape[0])), np.empty((n_pos, 3)), np.empty((n_tau_up, 3)),
+            np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty(n3))
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -358,21 +361,11 @@ def step_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_
     n_alpha = 2 * n_tan + 3
     n_chunks = (nf + CHUNK - 1) // CHUNK
     for chunk in prange(n_chunks):
-        M = np.empty((n3, n3))
-        work = np.empty((n3, n3))
-        Y = np.empty((n3, n_alpha))
-        HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
-        _pair_products(E_up, HH)
-        wab = np.empty((6, E_up.shape[0]))
+        M, work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z = _assembly_scratch(
+            n_pos, E_up, Tup.shape[0])
         L = np.empty((n3, n3))
         A = np.empty((n_alpha, n_alpha))
         rhs = np.empty(n_alpha)
-        X = np.empty((n_pos, 3))
-        tau_up = np.empty((Tup.shape[0], 3))
-        tau_pos = np.empty((n_pos, 3))
-        xss = np.empty((n_pos, 3))
-        force = np.empty((n_pos, 3))
-        z = np.empty(n3)
         U = np.empty((n_pos, 3))
         tau_lin = np.empty((n_tan, 3))
         for f in range(chunk * CHUNK, min(nf, (chunk + 1) * CHUNK)):
