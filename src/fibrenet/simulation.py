@@ -22,6 +22,7 @@ from . import __version__
 from .core.chebyshev import Discretisation, discretisation
 from .core.mobility import local_drag_coefficient
 from .core.chebyshev import interpolation_matrix
+from .core.steric_pairs import StericPairList
 from .core.sterics import steric_forces
 from .core.coupled import (build_preconditioner, implicit_link_correction,
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
@@ -110,6 +111,12 @@ class Sterics:
         and eps0 = 10 "assembly" let fibres come within 0.02 a, "current"
         kept them about 2 a apart (BENCHMARKS.md 3f).  Both are consistent;
         "current" is first order in the steric force's Hessian error.
+    skin : float
+        Reach of the steric pair list beyond the cut-off, in units of delta
+        (`core.steric_pairs.StericPairList`): the pair search runs again only
+        when some point may have closed that gap since the last one.  The
+        forces do not depend on it (bitwise); only the cost does.  0 searches
+        at every step.
     """
 
     eps0: float
@@ -117,6 +124,7 @@ class Sterics:
     scheme: str = "implicit"
     contact_bin: int = 4
     linearise: str = "current"
+    skin: float = 2.0
 
     def __post_init__(self):
         if not (math.isfinite(self.eps0) and self.eps0 >= 0):
@@ -131,6 +139,8 @@ class Sterics:
                              f"got {self.linearise!r}")
         if int(self.contact_bin) < 1:
             raise ValueError(f"sterics.contact_bin must be >= 1, got {self.contact_bin!r}")
+        if not (math.isfinite(self.skin) and self.skin >= 0):
+            raise ValueError(f"sterics.skin must be finite and >= 0, got {self.skin!r}")
 
 
 def straight_fibres(midpoints, directions, n_tangent: int = 12, length: float = 1.0) -> np.ndarray:
@@ -364,6 +374,10 @@ class Simulation:
                                  f"got {box!r}")
             self.box = float(box)
         self.sterics = sterics
+        #: the steric Verlet pair list, kept between steps (never checkpointed:
+        #: a new list gives the same forces bitwise)
+        self.steric_pairs = (None if sterics is None else StericPairList(
+            sterics.skin * (self.radius if sterics.delta is None else sterics.delta)))
         #: closest approach of steric quadrature points of different fibres so far
         self.min_steric_distance = math.inf
         #: the same at the last step's assembly configuration
@@ -669,7 +683,8 @@ class Simulation:
         implicit = st.scheme == "implicit"
         out = steric_forces(X_a, d, self.box, g_a, self.radius, st.eps0, st.delta,
                             groups=self.groups, n_groups=self.n_groups, energy=False,
-                            contacts=implicit, contact_bin=st.contact_bin)
+                            contacts=implicit, contact_bin=st.contact_bin,
+                            pair_list=self.steric_pairs)
         res, con = out if implicit else (out, None)
         self.last_steric_distance = res.min_distance
         self.min_steric_distance = min(self.min_steric_distance, res.min_distance)

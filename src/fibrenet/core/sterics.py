@@ -47,10 +47,12 @@ error 2.5e-3 at h = 1, 1e-5 at h = 1/2, 9e-7 at h = 1/4 (spectral, the
 integrand is smooth); crossing at zero distance (the kernel has a kink at
 r = 0) and parallel fibres (ends) converge at second order, 1.8e-2 and
 1.9e-3 at h = 1.  The energy varies by 2e-3 as a crossing slides between
-points at h = 1.  The pairs are found through a coarse grid (every ~r_c/h-th
-point; `_steric_two_level`), which gives exactly the sum of a cell list over
-all fine points (`method="direct"`, tested to 1e-12) at about 0.7 of its
-cost: the rest is the fine pairs themselves, which the resolution needs.
+points at h = 1.  The pairs are found through a coarse grid (every
+~2 r_c/h-th point; `steric_pairs._build_pairs`), which gives exactly the sum
+of a cell list over all fine points (`method="direct"`, tested to 1e-12) at
+a fraction of its cost, and summed over the resulting pair list
+(`_listed_forces`); a time loop keeps the list between steps
+(`steric_pairs.StericPairList`) with bitwise the same result.
 ``"upsampled"`` (``E_up``, Clenshaw-Curtis weights) is kept for kernels whose
 width is comparable to the grid spacing, and for the tests of the pair search.
 
@@ -72,8 +74,9 @@ combination is visited once even with one or two cells per direction,
 which the image bookkeeping makes correct down to a box of side
 ``r_c sqrt(1 + g^2)``.
 
-The kernel is a serial numba loop over points in index order that visits each
-physical pair once, in a fixed order: bitwise deterministic.
+The pair list is sorted into a canonical order and summed by a serial numba
+loop over it: bitwise deterministic, whatever the thread count or the time
+the list was built.
 """
 
 from __future__ import annotations
@@ -82,10 +85,11 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .links import _prepare_groups, check_positions
-from .periodic import _check_box, _check_strain, _wrap_coordinate, reduce_strain
+from .periodic import _check_box, _check_strain, reduce_strain
+from .steric_pairs import StericPairList
 
 __all__ = [
     "CUTOFF_FACTOR",
@@ -110,10 +114,6 @@ CUTOFF_FACTOR = 4.0
 
 _SQRT2 = math.sqrt(2.0)
 
-#: placeholders for the contact-record arguments of `_steric_two_level` when
-#: no records are wanted (fine_s, coarse_pos, rec_int, rec_real)
-_NO_RECORDS = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 7), dtype=np.int64),
-               np.zeros((0, 15)))
 
 
 # ---------------------------------------------------------------------------
@@ -121,122 +121,40 @@ _NO_RECORDS = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros((0, 7), dtype=
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def _cell_list(Y, box, strain, r_cut, max_cells):
-    """Cell list of points Y in wrapped deforming coordinates (see the module
-    docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
-    n_pts = Y.shape[0]
-    g = strain
-    # wrapped deforming coordinates W and the image M removed by wrapping:
-    # Y'_P = W_P + L M_P.  Points of one fibre can wrap differently (fibres
-    # are unwrapped and stick out of the box), so "same fibre" only means
-    # "self-interaction" when the *total* image between the unwrapped
-    # points is zero, not the image between the wrapped cells.
-    W = np.empty((n_pts, 3))
-    M = np.empty((n_pts, 3), dtype=np.int64)
-    for P in range(n_pts):
-        u, m = _wrap_coordinate(Y[P, 0] - g * Y[P, 1], box)
-        W[P, 0] = u
-        M[P, 0] = m
-        v, m = _wrap_coordinate(Y[P, 1], box)
-        W[P, 1] = v
-        M[P, 1] = m
-        z, m = _wrap_coordinate(Y[P, 2], box)
-        W[P, 2] = z
-        M[P, 2] = m
+def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, box, strain,
+                   k_shift, prefactor, delta, r_cut, with_energy, coarse, start, fine_p, fine_q,
+                   force_out, stress_out, with_contacts, rec_int, rec_real):
+    """Steric forces on the fine points, summed over a pair list.
 
-    # cell counts: widest grid whose cells are still >= the required width
-    nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))
-    nc1 = max(1, int(math.floor(box / r_cut)))
-    nc2 = nc1
-    # a sparse system (tiny cut-off, big box) could ask for far more cells
-    # than memory allows; coarser cells stay correct (only wider than
-    # needed), so the count is capped at max_cells
-    limit = max(max_cells, 1)
-    while nc0 * nc1 * nc2 > limit:
-        f = (nc0 * nc1 * nc2 / limit) ** (1.0 / 3.0) * 1.01
-        nc0 = max(1, int(nc0 / f))
-        nc1 = max(1, int(nc1 / f))
-        nc2 = max(1, int(nc2 / f))
-    h0 = box / nc0
-    h1 = box / nc1
-    h2 = box / nc2
-    n_cells = nc0 * nc1 * nc2
-    cell_of = np.empty(n_pts, dtype=np.int64)
-    counts = np.zeros(n_cells + 1, dtype=np.int64)
-    for P in range(n_pts):
-        c0 = min(int(W[P, 0] / h0), nc0 - 1)
-        c1 = min(int(W[P, 1] / h1), nc1 - 1)
-        c2 = min(int(W[P, 2] / h2), nc2 - 1)
-        c = (c0 * nc1 + c1) * nc2 + c2
-        cell_of[P] = c
-        counts[c + 1] += 1
-    start = np.cumsum(counts)
-    # stable counting sort: points of a cell in increasing index order
-    order = np.empty(n_pts, dtype=np.int64)
-    fill = start[:-1].copy()
-    for P in range(n_pts):
-        c = cell_of[P]
-        order[fill[c]] = P
-        fill[c] += 1
-
-    return W, M, nc0, nc1, nc2, cell_of, start, order
-
-
-@njit(cache=True, inline="always")
-def _neighbour_cell(t, n):
-    """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
-    if t < 0:
-        return t + n, -1
-    if t >= n:
-        return t - n, 1
-    return t, 0
-
-
-@njit(cache=True)
-def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group, box,
-                      strain, prefactor, delta, r_cut, coarse_cut, max_cells, with_energy,
-                      force_out, stress_out, with_contacts, fine_s, coarse_pos, rec_int,
-                      rec_real):
-    """Steric forces on fine points, their pairs found through coarse points.
-
-    Each fine point belongs to one coarse point (the nearest along its fibre):
-    the fine points of coarse point P are ``fine_start[P] <= p <
-    fine_start[P + 1]`` (fibres stored consecutively).  If two fine points are
-    within ``r_cut``, their coarse points are within ``coarse_cut = r_cut +
-    2 d`` (d: the largest distance from a fine point to its coarse point).
-    So a cell list over the coarse points at ``coarse_cut`` finds every
-    coarse pair that can hold a fine pair within ``r_cut``, and each fine
-    pair lies in exactly one coarse pair (the assignment is a partition):
-    the sum is the same as over all fine pairs, at the cost of the coarse
-    search plus the close coarse pairs.
+    The list (`steric_pairs.find_pairs`) holds coarse pairs (P, Q, image)
+    and their fine pairs; pairs at ``r_cut`` or beyond are skipped, so a list
+    built with a skin gives exactly the numbers of one without.  ``strain``
+    is the reduced strain and ``k_shift`` the integer removed from it: the
+    image offset of a pair is ``L (m_0 + k m_1 + g m_1, m_1, m_2)``.  Each
+    fine pair adds the full energy, +F to P's point and -F to Q's, and half
+    the stress to each fibre's group.
 
     With ``with_contacts``, every coarse pair holding a fine pair within the
     cut-off also writes a *contact record* for the implicit treatment
     (`steric_contacts`): ``rec_int[k] = (fibre P, fibre Q, image n_x, n_y,
-    n_z, coarse P, coarse Q)`` and ``rec_real[k] = (H_xx, H_xy, H_xz, H_yy,
-    H_yz, H_zz, weight, weight s_P, weight s_Q, o_x, o_y, o_z, F_x, F_y,
-    F_z)``: the
+    n_z, coarse P, coarse Q)`` (image in the frame of the reduced strain)
+    and ``rec_real[k] = (H_xx, H_xy, H_xz, H_yy, H_yz, H_zz, weight, weight
+    s_P, weight s_Q, o_x, o_y, o_z, F_x, F_y, F_z)``: the
     positive-semidefinite part ``sum e''(r) w w r_hat r_hat^T`` of the pair
     Hessian (for the erfc kernel e'' >= 0 and the transverse part
     ``e'(r)/r`` < 0 is the part dropped), its trace ("weight") and the
     trace-weighted arc lengths ``fine_s`` of the two sides (``coarse_pos``:
-    each coarse point's index along its fibre), and the lab
-    offset ``o`` of Q's image (``r = Y_P - Y_Q - o``) and the summed force
-    on P's points (F).  Returns -1 for the
-    record count if ``rec_int`` is too short.
+    each coarse point's index along its fibre), the lab offset ``o`` of Q's
+    image (``r = Y_P - Y_Q - o``) and the summed force on P's points (F).
+    ``rec_int`` needs one row per coarse pair of the list.
 
-    Each physical coarse pair is visited once: (P, Q, image) with P < Q, or
-    P = Q (a point and its own periodic image) with the image positive in
-    lexicographic order.  Its fine pairs add the full energy, +F to P's fine
-    point and -F to Q's, and half the stress to each fibre's group.  Serial,
-    in a fixed order: bitwise deterministic.  ``force_out`` (n_fine, 3) is
-    overwritten.  Returns (energy, min distance); the energy (an erfc per
-    pair, a third of the kernel's time) only if ``with_energy``, else 0.
-    Returns (energy, min distance, number of contact records).
+    Serial, in the list's order: bitwise deterministic.  ``force_out``
+    (n_fine, 3) is overwritten.  Returns (energy, min distance, number of
+    contact records); the energy (an erfc per pair) only if
+    ``with_energy``, else 0; the min distance is inf if no pair is within
+    the cut-off.
     """
-    n_c = Yc.shape[0]
     g = strain
-    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Yc, box, g, coarse_cut, max_cells)
     inv_vol = 1.0 / (box * box * box)
     inv_s = 1.0 / (delta * math.sqrt(2.0))
     dprefactor = prefactor * math.sqrt(2.0 / math.pi) / delta
@@ -245,209 +163,226 @@ def _steric_two_level(Yc, coarse_fibre, Yf, fine_weight, fine_start, fibre_group
     exp_cut = math.exp(-0.5 * r_cut * r_cut / (delta * delta))
     g_cut = math.sqrt(2.0 / math.pi) / delta * exp_cut
     rc2 = r_cut * r_cut
-    cc2 = coarse_cut * coarse_cut
     inv_2d2 = 0.5 / (delta * delta)
+    inv_d2 = 1.0 / (delta * delta)
     energy = 0.0
     min_d2 = np.inf
     n_rec = 0
-    cap = rec_int.shape[0] if with_contacts else 0
-    inv_d2 = 1.0 / (delta * delta)
-    # largest fine-to-coarse distance implied by the coarse cut-off
-    d_own = 0.5 * (coarse_cut - r_cut)
-    pre2 = (r_cut + d_own) * (r_cut + d_own) * (1.0 + 1e-12)
-    max_own = 0
-    for P in range(n_c):
-        max_own = max(max_own, fine_start[P + 1] - fine_start[P])
-    q_sel = np.empty(max(max_own, 1), dtype=np.int64)
     for p in range(Yf.shape[0]):
         force_out[p, 0] = 0.0
         force_out[p, 1] = 0.0
         force_out[p, 2] = 0.0
     h = -0.5 * inv_vol
-    for P in range(n_c):
-        c = cell_of[P]
-        c2 = c % nc2
-        c1 = (c // nc2) % nc1
-        c0 = c // (nc1 * nc2)
-        fP = coarse_fibre[P]
-        gP = fibre_group[fP]
-        # neighbour cell t = c + o wraps at most once (|o| <= 1)
-        for o0 in range(-1, 2):
-            t0, i0 = _neighbour_cell(c0 + o0, nc0)
-            for o1 in range(-1, 2):
-                t1, i1 = _neighbour_cell(c1 + o1, nc1)
-                for o2 in range(-1, 2):
-                    t2, i2 = _neighbour_cell(c2 + o2, nc2)
-                    cn = (t0 * nc1 + t1) * nc2 + t2
-                    for idx in range(start[cn], start[cn + 1]):
-                        Q = order[idx]
-                        if Q < P:
-                            continue
-                        # total image between the unwrapped points
-                        m0 = i0 + M[P, 0] - M[Q, 0]
-                        m1 = i1 + M[P, 1] - M[Q, 1]
-                        m2 = i2 + M[P, 2] - M[Q, 2]
-                        if coarse_fibre[Q] == fP and m0 == 0 and m1 == 0 and m2 == 0:
-                            continue             # a fibre with itself
-                        if Q == P and not (m0 > 0 or (m0 == 0 and (m1 > 0
-                                                                   or (m1 == 0 and m2 > 0)))):
-                            continue             # own image: count +m, not -m
-                        du = W[P, 0] - (W[Q, 0] + box * i0)
-                        dy = W[P, 1] - (W[Q, 1] + box * i1)
-                        dz = W[P, 2] - (W[Q, 2] + box * i2)
-                        dx = du + g * dy
-                        if dx * dx + dy * dy + dz * dz >= cc2:
-                            continue
-                        # lab-frame image offset: r = Y_P - (Y_Q + o)
-                        ox = Yc[P, 0] - Yc[Q, 0] - dx
-                        oy = Yc[P, 1] - Yc[Q, 1] - dy
-                        oz = Yc[P, 2] - Yc[Q, 2] - dz
-                        gQ = fibre_group[coarse_fibre[Q]]
-                        s00 = 0.0
-                        s01 = 0.0
-                        s02 = 0.0
-                        s10 = 0.0
-                        s11 = 0.0
-                        s12 = 0.0
-                        s20 = 0.0
-                        s21 = 0.0
-                        s22 = 0.0
-                        h00 = 0.0
-                        h01 = 0.0
-                        h02 = 0.0
-                        h11 = 0.0
-                        h12 = 0.0
-                        h22 = 0.0
-                        wsum = 0.0
-                        wsP = 0.0
-                        wsQ = 0.0
-                        cfx = 0.0
-                        cfy = 0.0
-                        cfz = 0.0
-                        hit = False
-                        # prefilter: only fine points within r_c + d of the
-                        # other coarse point can have a partner within r_c
-                        # (triangle inequality); skipping the others leaves
-                        # the sum and its order unchanged
-                        n_q = 0
-                        for qf in range(fine_start[Q], fine_start[Q + 1]):
-                            vx = Yc[P, 0] - Yf[qf, 0] - ox
-                            vy = Yc[P, 1] - Yf[qf, 1] - oy
-                            vz = Yc[P, 2] - Yf[qf, 2] - oz
-                            if vx * vx + vy * vy + vz * vz < pre2:
-                                q_sel[n_q] = qf
-                                n_q += 1
-                        if n_q == 0:
-                            continue
-                        for pf in range(fine_start[P], fine_start[P + 1]):
-                            vx = Yf[pf, 0] - Yc[Q, 0] - ox
-                            vy = Yf[pf, 1] - Yc[Q, 1] - oy
-                            vz = Yf[pf, 2] - Yc[Q, 2] - oz
-                            if vx * vx + vy * vy + vz * vz >= pre2:
-                                continue
-                            wP = fine_weight[pf]
-                            fx = 0.0
-                            fy = 0.0
-                            fz = 0.0
-                            for iq in range(n_q):
-                                qf = q_sel[iq]
-                                rx = Yf[pf, 0] - Yf[qf, 0] - ox
-                                ry = Yf[pf, 1] - Yf[qf, 1] - oy
-                                rz = Yf[pf, 2] - Yf[qf, 2] - oz
-                                r2 = rx * rx + ry * ry + rz * rz
-                                if r2 >= rc2:
-                                    continue
-                                if r2 < min_d2:
-                                    min_d2 = r2
-                                r = math.sqrt(r2)
-                                ww = wP * fine_weight[qf]
-                                if with_energy:
-                                    energy += prefactor * (math.erfc(r * inv_s) - e_cut
-                                                           - (r_cut - r) * g_cut) * ww
-                                ex = math.exp(-r2 * inv_2d2)
-                                inv_r = 1.0 / r if r > 0.0 else 0.0
-                                # -de/dr > 0: repulsive
-                                c_f = dprefactor * (ex - exp_cut) * ww * inv_r
-                                hit = True
-                                if with_contacts:
-                                    # e''(r) w w r_hat r_hat^T (the force shift
-                                    # is linear in r: e'' is the erfc's)
-                                    c_h = dprefactor * ex * ww * inv_r * inv_d2
-                                    h00 += c_h * rx * rx
-                                    h01 += c_h * rx * ry
-                                    h02 += c_h * rx * rz
-                                    h11 += c_h * ry * ry
-                                    h12 += c_h * ry * rz
-                                    h22 += c_h * rz * rz
-                                    tr = c_h * r2
-                                    wsum += tr
-                                    wsP += tr * fine_s[pf]
-                                    wsQ += tr * fine_s[qf]
-                                gx = c_f * rx
-                                gy = c_f * ry
-                                gz = c_f * rz
-                                fx += gx
-                                fy += gy
-                                fz += gz
-                                force_out[qf, 0] -= gx
-                                force_out[qf, 1] -= gy
-                                force_out[qf, 2] -= gz
-                                s00 += rx * gx
-                                s01 += rx * gy
-                                s02 += rx * gz
-                                s10 += ry * gx
-                                s11 += ry * gy
-                                s12 += ry * gz
-                                s20 += rz * gx
-                                s21 += rz * gy
-                                s22 += rz * gz
-                            force_out[pf, 0] += fx
-                            force_out[pf, 1] += fy
-                            force_out[pf, 2] += fz
-                            cfx += fx
-                            cfy += fy
-                            cfz += fz
-                        if with_contacts and hit and wsum > 0.0:
-                            if n_rec >= cap:
-                                n_rec = -1
-                                with_contacts = False
-                            else:
-                                rec_int[n_rec, 0] = fP
-                                rec_int[n_rec, 1] = coarse_fibre[Q]
-                                rec_int[n_rec, 2] = m0
-                                rec_int[n_rec, 3] = m1
-                                rec_int[n_rec, 4] = m2
-                                rec_int[n_rec, 5] = coarse_pos[P]
-                                rec_int[n_rec, 6] = coarse_pos[Q]
-                                rr = rec_real[n_rec]
-                                rr[0] = h00
-                                rr[1] = h01
-                                rr[2] = h02
-                                rr[3] = h11
-                                rr[4] = h12
-                                rr[5] = h22
-                                rr[6] = wsum
-                                rr[7] = wsP
-                                rr[8] = wsQ
-                                rr[9] = ox
-                                rr[10] = oy
-                                rr[11] = oz
-                                rr[12] = cfx
-                                rr[13] = cfy
-                                rr[14] = cfz
-                                n_rec += 1
-                        # -(1/V) r F^T of the pair, half to each fibre's group
-                        for gg in (gP, gQ):
-                            stress_out[gg, 0, 0] += h * s00
-                            stress_out[gg, 0, 1] += h * s01
-                            stress_out[gg, 0, 2] += h * s02
-                            stress_out[gg, 1, 0] += h * s10
-                            stress_out[gg, 1, 1] += h * s11
-                            stress_out[gg, 1, 2] += h * s12
-                            stress_out[gg, 2, 0] += h * s20
-                            stress_out[gg, 2, 1] += h * s21
-                            stress_out[gg, 2, 2] += h * s22
+    for cp in range(coarse.shape[0]):
+        P = coarse[cp, 0]
+        Q = coarse[cp, 1]
+        m0 = coarse[cp, 2] + k_shift * coarse[cp, 3]
+        m1 = coarse[cp, 3]
+        m2 = coarse[cp, 4]
+        # lab-frame image offset: r = Y_P - (Y_Q + o)
+        ox = box * (m0 + g * m1)
+        oy = box * m1
+        oz = box * m2
+        gP = fibre_group[coarse_fibre[P]]
+        gQ = fibre_group[coarse_fibre[Q]]
+        s00 = 0.0
+        s01 = 0.0
+        s02 = 0.0
+        s10 = 0.0
+        s11 = 0.0
+        s12 = 0.0
+        s20 = 0.0
+        s21 = 0.0
+        s22 = 0.0
+        h00 = 0.0
+        h01 = 0.0
+        h02 = 0.0
+        h11 = 0.0
+        h12 = 0.0
+        h22 = 0.0
+        wsum = 0.0
+        wsP = 0.0
+        wsQ = 0.0
+        cfx = 0.0
+        cfy = 0.0
+        cfz = 0.0
+        hit = False
+        k = start[cp]
+        end = start[cp + 1]
+        while k < end:
+            pf = fine_p[k]
+            wP = weight[pf]
+            px = Yf[pf, 0] - ox
+            py = Yf[pf, 1] - oy
+            pz = Yf[pf, 2] - oz
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            while k < end and fine_p[k] == pf:
+                qf = fine_q[k]
+                k += 1
+                rx = px - Yf[qf, 0]
+                ry = py - Yf[qf, 1]
+                rz = pz - Yf[qf, 2]
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= rc2:
+                    continue
+                if r2 < min_d2:
+                    min_d2 = r2
+                r = math.sqrt(r2)
+                ww = wP * weight[qf]
+                if with_energy:
+                    energy += prefactor * (math.erfc(r * inv_s) - e_cut
+                                           - (r_cut - r) * g_cut) * ww
+                ex = math.exp(-r2 * inv_2d2)
+                inv_r = 1.0 / r if r > 0.0 else 0.0
+                # -de/dr > 0: repulsive
+                c_f = dprefactor * (ex - exp_cut) * ww * inv_r
+                hit = True
+                if with_contacts:
+                    # e''(r) w w r_hat r_hat^T (the force shift is linear in
+                    # r: e'' is the erfc's)
+                    c_h = dprefactor * ex * ww * inv_r * inv_d2
+                    h00 += c_h * rx * rx
+                    h01 += c_h * rx * ry
+                    h02 += c_h * rx * rz
+                    h11 += c_h * ry * ry
+                    h12 += c_h * ry * rz
+                    h22 += c_h * rz * rz
+                    tr = c_h * r2
+                    wsum += tr
+                    wsP += tr * fine_s[pf]
+                    wsQ += tr * fine_s[qf]
+                gx = c_f * rx
+                gy = c_f * ry
+                gz = c_f * rz
+                fx += gx
+                fy += gy
+                fz += gz
+                force_out[qf, 0] -= gx
+                force_out[qf, 1] -= gy
+                force_out[qf, 2] -= gz
+                s00 += rx * gx
+                s01 += rx * gy
+                s02 += rx * gz
+                s10 += ry * gx
+                s11 += ry * gy
+                s12 += ry * gz
+                s20 += rz * gx
+                s21 += rz * gy
+                s22 += rz * gz
+            force_out[pf, 0] += fx
+            force_out[pf, 1] += fy
+            force_out[pf, 2] += fz
+            cfx += fx
+            cfy += fy
+            cfz += fz
+        if not hit:
+            continue
+        if with_contacts and wsum > 0.0:
+            rec_int[n_rec, 0] = coarse_fibre[P]
+            rec_int[n_rec, 1] = coarse_fibre[Q]
+            rec_int[n_rec, 2] = m0
+            rec_int[n_rec, 3] = m1
+            rec_int[n_rec, 4] = m2
+            rec_int[n_rec, 5] = coarse_pos[P]
+            rec_int[n_rec, 6] = coarse_pos[Q]
+            rr = rec_real[n_rec]
+            rr[0] = h00
+            rr[1] = h01
+            rr[2] = h02
+            rr[3] = h11
+            rr[4] = h12
+            rr[5] = h22
+            rr[6] = wsum
+            rr[7] = wsP
+            rr[8] = wsQ
+            rr[9] = ox
+            rr[10] = oy
+            rr[11] = oz
+            rr[12] = cfx
+            rr[13] = cfy
+            rr[14] = cfz
+            n_rec += 1
+        # -(1/V) r F^T of the pair, half to each fibre's group
+        for gg in (gP, gQ):
+            stress_out[gg, 0, 0] += h * s00
+            stress_out[gg, 0, 1] += h * s01
+            stress_out[gg, 0, 2] += h * s02
+            stress_out[gg, 1, 0] += h * s10
+            stress_out[gg, 1, 1] += h * s11
+            stress_out[gg, 1, 2] += h * s12
+            stress_out[gg, 2, 0] += h * s20
+            stress_out[gg, 2, 1] += h * s21
+            stress_out[gg, 2, 2] += h * s22
     return energy, math.sqrt(min_d2), n_rec
+
+
+@njit(parallel=True, cache=True)
+def _resolved_points(X, E, coarse_idx, owner, Yf, Yc):
+    """Fine points ``Yf = E X`` and coarse points of every fibre, in place.
+
+    ``Yf`` is (n_fibres * n_fine, 3) and ``Yc`` (n_fibres * n_coarse, 3),
+    fibres stored consecutively.  Returns the largest distance from a fine
+    point to its coarse point (``owner``: index into ``coarse_idx``), which
+    sets the coarse cut-off.  Parallel over fibres; every fibre's numbers
+    are computed the same way on any thread, and the maximum does not
+    depend on the order: thread-independent.
+    """
+    nf = X.shape[0]
+    n_f = E.shape[0]
+    n_n = E.shape[1]
+    n_c = coarse_idx.shape[0]
+    d2_fibre = np.zeros(nf)
+    for f in prange(nf):
+        base = f * n_f
+        for k in range(n_f):
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for a in range(n_n):
+                e = E[k, a]
+                x += e * X[f, a, 0]
+                y += e * X[f, a, 1]
+                z += e * X[f, a, 2]
+            Yf[base + k, 0] = x
+            Yf[base + k, 1] = y
+            Yf[base + k, 2] = z
+        for c in range(n_c):
+            for j in range(3):
+                Yc[f * n_c + c, j] = Yf[base + coarse_idx[c], j]
+        d2 = 0.0
+        for k in range(n_f):
+            o = base + coarse_idx[owner[k]]
+            dx = Yf[base + k, 0] - Yf[o, 0]
+            dy = Yf[base + k, 1] - Yf[o, 1]
+            dz = Yf[base + k, 2] - Yf[o, 2]
+            d2 = max(d2, dx * dx + dy * dy + dz * dz)
+        d2_fibre[f] = d2
+    return math.sqrt(d2_fibre.max()) if nf else 0.0
+
+
+@njit(parallel=True, cache=True)
+def _spread_point_forces(E, f_pts, forces):
+    """Nodal forces ``forces[f] = E^T f_pts[f]`` (the chain rule through the
+    interpolation), parallel over fibres, each in a fixed order."""
+    nf = forces.shape[0]
+    n_f = E.shape[0]
+    n_n = E.shape[1]
+    for f in prange(nf):
+        base = f * n_f
+        for a in range(n_n):
+            x = 0.0
+            y = 0.0
+            z = 0.0
+            for k in range(n_f):
+                e = E[k, a]
+                x += e * f_pts[base + k, 0]
+                y += e * f_pts[base + k, 1]
+                z += e * f_pts[base + k, 2]
+            forces[f, a, 0] = x
+            forces[f, a, 1] = y
+            forces[f, a, 2] = z
 
 
 # ---------------------------------------------------------------------------
@@ -620,64 +555,108 @@ def steric_grid(discretisation, delta: float, grid: str = "resolved",
     return _GRID_CACHE[key]
 
 
-def _two_level(X, E_fine, w_fine, length, grp, ng, box, g, prefactor, delta, r_cut,
-               max_cells, with_energy, with_contacts=False, bin_size=CONTACT_BIN):
-    """`_steric_two_level` on the resolved grid; None if the coarse cut-off
-    does not fit the box (the caller then sums directly)."""
+class _Layout(NamedTuple):
+    """Fixed bookkeeping of the pair search for one fibre count and grid."""
+
+    coarse_idx: np.ndarray      # fine index of each coarse point along a fibre
+    owner: np.ndarray           # coarse point (index into coarse_idx) of each fine point
+    fine_start: np.ndarray      # fine points of coarse point P: fine_start[P]..[P+1]
+    coarse_fibre: np.ndarray
+    coarse_pos: np.ndarray
+    weight: np.ndarray          # fine-point weights, all fibres
+    fine_s: np.ndarray          # fine-point arc lengths, all fibres
+    m: int                      # fine spacings per coarse spacing
+
+
+_LAYOUT_CACHE: dict = {}
+
+
+def _layout(nf, w_fine, length, m):
+    """Coarse points every m-th fine point (m = 1: every point its own)."""
+    n_f = w_fine.shape[0]
+    key = (nf, n_f, float(length), m, w_fine.tobytes())
+    lay = _LAYOUT_CACHE.get(key)
+    if lay is None:
+        # each fine point goes to the nearest coarse point along the fibre
+        # (ties to the lower one).  owner is non-decreasing: the fine points
+        # are already grouped by coarse point, in arc order
+        coarse_idx = np.unique(np.append(np.arange(0, n_f, m), n_f - 1))
+        owner = np.argmin(np.abs(np.arange(n_f)[:, None] - coarse_idx[None, :]), axis=1)
+        n_c = len(coarse_idx)
+        counts = np.bincount(owner, minlength=n_c)
+        fine_start = np.zeros(nf * n_c + 1, dtype=np.int64)
+        fine_start[1:] = np.cumsum(np.tile(counts, nf))
+        lay = _Layout(coarse_idx.astype(np.int64), owner.astype(np.int64), fine_start,
+                      np.repeat(np.arange(nf, dtype=np.int64), n_c),
+                      np.tile(np.arange(n_c, dtype=np.int64), nf),
+                      np.ascontiguousarray(np.tile(w_fine, nf), dtype=np.float64),
+                      np.tile(np.linspace(0.0, length, n_f), nf), m)
+        if len(_LAYOUT_CACHE) > 16:
+            _LAYOUT_CACHE.clear()
+        _LAYOUT_CACHE[key] = lay
+    return lay
+
+
+def _listed_sum(X, E_fine, w_fine, length, grp, ng, box, strain, prefactor, delta, r_cut,
+                max_cells, with_energy, with_contacts, bin_size, two_level, pair_list):
+    """Steric forces on the grid ``E_fine``: points, pair list, sum, spread.
+
+    ``two_level``: pairs through coarse points 2 r_c apart (`_COARSE_FACTOR`),
+    else through every point (the reference); the two-level search falls
+    back to that if its coarse cut-off does not fit the box.  ``strain`` is
+    the unreduced strain; ``pair_list`` a `StericPairList` (or None: a new
+    list, no skin).
+    """
     nf = X.shape[0]
     n_f = E_fine.shape[0]
-    Yf = np.matmul(E_fine, X)                                   # (nf, n_f, 3)
-    # coarse points: every m-th fine point, m ~ r_c / spacing (so the coarse
-    # cut-off is about 2 r_c); each fine point goes to the nearest coarse
-    # point along the fibre (ties to the lower one)
-    m = max(1, int(round(_COARSE_FACTOR * r_cut / (length / (n_f - 1)))))
-    coarse_idx = np.unique(np.append(np.arange(0, n_f, m), n_f - 1))
-    owner = np.argmin(np.abs(np.arange(n_f)[:, None] - coarse_idx[None, :]), axis=1)
-    # the largest distance (in space, so exact for any stretch of the
-    # interpolant) from a fine point to its coarse point
-    d_max = float(np.linalg.norm(Yf - Yf[:, coarse_idx[owner]], axis=2).max())
-    coarse_cut = (r_cut + 2.0 * d_max) * (1.0 + 1e-12)
-    if box < coarse_cut * math.sqrt(1.0 + g * g):
-        return None
-    n_c = len(coarse_idx)
-    counts = np.bincount(owner, minlength=n_c)
-    fine_start = np.zeros(nf * n_c + 1, dtype=np.int64)
-    fine_start[1:] = np.cumsum(np.tile(counts, nf))
-    # owner is non-decreasing: the fine points are already grouped by coarse
-    # point, in arc order
-    Yc = np.ascontiguousarray(Yf[:, coarse_idx].reshape(nf * n_c, 3))
-    coarse_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_c)
-    coarse_pos = np.tile(np.arange(n_c, dtype=np.int64), nf)
-    Yf_flat = np.ascontiguousarray(Yf.reshape(nf * n_f, 3))
-    w = np.ascontiguousarray(np.tile(w_fine, nf), dtype=np.float64)
-    fine_s = np.tile(np.linspace(0.0, length, n_f), nf)
-    f_pts = np.empty_like(Yf_flat)
+    spacing = length / (n_f - 1)
+    g = float(strain)
+    g_r = reduce_strain(g)
+    k_shift = int(round(g - g_r))
+    m_two = max(1, int(round(_COARSE_FACTOR * r_cut / spacing))) if two_level else 1
+    lst = None
+    for m in dict.fromkeys((m_two, 1)):
+        lay = _layout(nf, w_fine, length, m)
+        n_c = len(lay.coarse_idx)
+        Yf = np.empty((nf * n_f, 3))
+        Yc = np.empty((nf * n_c, 3))
+        # the largest distance (in space, so exact for any stretch of the
+        # interpolant) from a fine point to its coarse point
+        d_max = _resolved_points(X, E_fine, lay.coarse_idx, lay.owner, Yf, Yc)
+        plist = pair_list if (pair_list is not None and m == m_two) else StericPairList(0.0)
+        key = (nf, n_f, float(length), m, float(box), float(r_cut))
+        lst = plist.pairs(key, Yc, lay.coarse_fibre, Yf, lay.fine_start, box, g, r_cut, d_max,
+                          max_cells, n_f, length)
+        if lst is not None:
+            break
+    if lst is None:
+        raise ValueError(f"box {box} is smaller than the steric cell width "
+                         f"r_c sqrt(1 + g^2) = {r_cut * math.sqrt(1.0 + g_r * g_r)}")
+    f_pts = np.empty_like(Yf)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     if with_contacts:
-        cap = max(1024, 4 * nf * n_c)
+        rec_int = np.empty((len(lst), 7), dtype=np.int64)
+        rec_real = np.empty((len(lst), 15))
     else:
-        _, _, rec_int, rec_real = _NO_RECORDS
-    while True:
-        if with_contacts:
-            rec_int = np.empty((cap, 7), dtype=np.int64)
-            rec_real = np.empty((cap, 15))
-        energy, dmin, n_rec = _steric_two_level(Yc, coarse_fibre, Yf_flat, w, fine_start, grp,
-                                                box, g, prefactor, delta, r_cut, coarse_cut,
-                                                max_cells, with_energy, f_pts, stress,
-                                                with_contacts, fine_s, coarse_pos, rec_int,
-                                                rec_real)
-        if n_rec >= 0:
-            break
-        cap *= 4                       # rare: more close coarse pairs than guessed
-        stress[:] = 0.0
+        rec_int = np.zeros((0, 7), dtype=np.int64)
+        rec_real = np.zeros((0, 15))
+    energy, dmin, n_rec = _listed_forces(Yf, lay.weight, lay.fine_s, lay.coarse_fibre,
+                                         lay.coarse_pos, grp, box, g_r, k_shift, prefactor,
+                                         delta, r_cut, with_energy, lst.coarse, lst.start,
+                                         lst.fine_p, lst.fine_q, f_pts, stress, with_contacts,
+                                         rec_int, rec_real)
     if not with_energy:
         energy = np.nan
-    forces = np.matmul(E_fine.T, f_pts.reshape(nf, n_f, 3))
-    res = StericResult(np.ascontiguousarray(forces), float(energy), stress, float(dmin))
+    forces = np.empty_like(X)
+    _spread_point_forces(E_fine, f_pts, forces)
+    res = StericResult(forces, float(energy), stress, float(dmin))
     if with_contacts:
-        # bin_size is in units of r_c; coarse points are m fine spacings apart
-        spacing = length / (n_f - 1)
-        bin_coarse = max(1, int(round(bin_size * r_cut / (m * spacing))))
+        if lay.m == 1:
+            # every point its own coarse point: bins of contact_bin r_c of arc,
+            # the same as the two-level path's
+            bin_coarse = bin_size * max(1, int(round(r_cut / spacing)))
+        else:
+            bin_coarse = max(1, int(round(bin_size * r_cut / (lay.m * spacing))))
         return res, _merge_contact_records(rec_int, rec_real, n_rec, bin_coarse)
     return res
 
@@ -687,7 +666,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
                   n_groups=None, *, grid: str = "resolved", spacing: float | None = None,
                   method: str = "two_level", energy: bool = True,
                   max_cells: int | None = None, contacts: bool = False,
-                  contact_bin: int = CONTACT_BIN):
+                  contact_bin: int = CONTACT_BIN, pair_list=None):
     """Steric repulsion forces, energy, stress and closest approach.
 
     Parameters
@@ -718,7 +697,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         `RESOLVED_SPACING` = 1).
     method : {"two_level", "direct"}
         How the resolved grid's pairs are found: through a coarse grid
-        (`_steric_two_level`, the default) or by a cell list over all fine
+        (`steric_pairs._build_pairs`, the default) or by a cell list over all fine
         points (the same kernel with every point its own coarse point: the
         reference).  Same pairs, same
         sum up to the order of additions.
@@ -735,6 +714,10 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         (`StericContacts`; resolved grid only): the coarse pairs with a point
         pair within the cut-off, summed per fibre pair, image and bins of
         ``contact_bin`` r_c (cut-off lengths) along each fibre.
+    pair_list : StericPairList, optional
+        A Verlet list kept between calls (a time loop): the pair search runs
+        only when the list may have gone stale.  The numbers are bitwise the
+        same as without it (`steric_pairs`).
 
     Returns
     -------
@@ -754,7 +737,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     """
     X = check_positions(positions, discretisation)
     box = _check_box(box)
-    g = reduce_strain(_check_strain(strain))
+    strain_g = _check_strain(strain)
+    g = reduce_strain(strain_g)
     radius = float(radius)
     if not math.isfinite(radius) or radius <= 0:
         raise ValueError(f"radius must be positive and finite, got {radius!r}")
@@ -783,39 +767,9 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
     contact_bin = int(contact_bin)
     if contacts and (grid != "resolved" or contact_bin < 1):
         raise ValueError("contacts need the resolved grid and contact_bin >= 1")
-    if grid == "resolved" and method == "two_level":
-        res = _two_level(X, E_up, w_pts, discretisation.length, grp, ng, box, g,
-                         eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy),
-                         bool(contacts), contact_bin)
-        if res is not None:
-            return res
-    # direct: a cell list over all points, every point its own coarse point
-    Y = np.ascontiguousarray(np.matmul(E_up, X).reshape(nf * n_up, 3))
-    point_fibre = np.repeat(np.arange(nf, dtype=np.int64), n_up)
-    point_weight = np.ascontiguousarray(np.tile(w_pts, nf), dtype=np.float64)
-    f_pts = np.empty_like(Y)
-    if contacts:
-        fine_s = np.tile(np.linspace(0.0, discretisation.length, n_up), nf)
-        cap = max(1024, 64 * nf * n_up)
-        records = (fine_s, np.tile(np.arange(n_up, dtype=np.int64), nf),
-                   np.empty((cap, 7), dtype=np.int64), np.empty((cap, 15)))
-    else:
-        records = _NO_RECORDS
-    stress = np.zeros((ng, 3, 3), dtype=np.float64)
-    e, dmin, n_rec = _steric_two_level(Y, point_fibre, Y, point_weight,
-                                       np.arange(nf * n_up + 1), grp, box, g,
-                                       eps0 / radius ** 2, delta, r_cut, r_cut,
-                                       int(max_cells), bool(energy), f_pts, stress,
-                                       bool(contacts), *records)
-    # F_X = E_up^T f_Y per fibre (a batched matmul, no Python loop)
-    forces = np.matmul(E_up.T, f_pts.reshape(nf, n_up, 3))
-    res = StericResult(np.ascontiguousarray(forces), float(e) if energy else np.nan, stress,
-                       float(dmin))
-    if contacts:
-        if n_rec < 0:
-            raise RuntimeError("steric contact records overflowed")
-        # every point is its own coarse point here: bins of the same arc
-        # length as the two-level path's (contact_bin coarse spacings)
-        m = max(1, int(round(r_cut / (discretisation.length / (n_up - 1)))))
-        return res, _merge_contact_records(records[2], records[3], n_rec, contact_bin * m)
-    return res
+    if pair_list is not None and not isinstance(pair_list, StericPairList):
+        raise TypeError("pair_list must be a StericPairList or None")
+    return _listed_sum(X, E_up, w_pts, float(discretisation.length), grp, ng, box, strain_g,
+                       eps0 / radius ** 2, delta, r_cut, int(max_cells), bool(energy),
+                       bool(contacts), contact_bin, grid == "resolved" and method == "two_level",
+                       pair_list)

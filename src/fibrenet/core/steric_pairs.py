@@ -1,0 +1,408 @@
+"""Steric point-pair lists: the pair search, and a Verlet list that reuses it.
+
+The steric sum of `sterics` runs over pairs of resolved-grid points on
+different fibres closer than ``r_c``.  Finding them (a cell list over coarse
+points, then the fine points of close coarse pairs) costs about as much as a
+whole core time step, while the pairs themselves change slowly.  So the search
+here writes the pairs out, and the forces are summed over that list
+(`_listed_forces`).  A search with a *skin* s lists every pair closer than
+``r_c + s``; the list stays valid while no pair can have closed that gap
+(`StericPairList`).
+
+**Exactly the same numbers whatever the skin.**  The list is sorted into a
+canonical order -- coarse pairs by (P, Q, image), P < Q, and within each its
+point pairs by (p, q) -- and the evaluation skips pairs beyond ``r_c`` with
+the same arithmetic as a fresh search.  Extra pairs add nothing, so the
+forces, stress and contact records are bitwise those of a list built at this
+very configuration with no skin: a run gives the same numbers whether or when
+the list was rebuilt, and a resumed run (which builds a new list) the same as
+an uninterrupted one (`tests/test_steric_pairs.py`).
+
+**Validity under shear.**  Images are stored as the integer lattice vector
+``m`` between the *unwrapped* points in the frame of the unreduced strain g,
+so that the lab offset is ``o = L (m_0 + g m_1, m_1, m_2)`` at any later g.
+A point's displacement since the build, minus the affine part ``dg y e_x``
+(``dg`` the strain change, y its current height), is its non-affine
+displacement delta.  A pair now closer than r_c was at the build closer than
+``r_c + |delta_P| + |delta_Q| + |dg| r_c`` (the affine parts cancel except
+for the pair's own height difference, below r_c).  The two points are on
+different fibres (a fibre meets its own image only if ``l + r_c >= L``; then
+twice the largest counts), so the list is valid while the two largest
+per-fibre maxima of |delta| plus ``|dg| r_c`` stay within s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .periodic import _wrap_coordinate
+
+__all__ = ["StericPairList"]
+
+
+@njit(cache=True)
+def _cell_list(Y, box, strain, r_cut, max_cells):
+    """Cell list of points Y in wrapped deforming coordinates (see the
+    `sterics` module docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
+    n_pts = Y.shape[0]
+    g = strain
+    # wrapped deforming coordinates W and the image M removed by wrapping:
+    # Y'_P = W_P + L M_P.  Points of one fibre can wrap differently (fibres
+    # are unwrapped and stick out of the box), so "same fibre" only means
+    # "self-interaction" when the *total* image between the unwrapped
+    # points is zero, not the image between the wrapped cells.
+    W = np.empty((n_pts, 3))
+    M = np.empty((n_pts, 3), dtype=np.int64)
+    for P in range(n_pts):
+        u, m = _wrap_coordinate(Y[P, 0] - g * Y[P, 1], box)
+        W[P, 0] = u
+        M[P, 0] = m
+        v, m = _wrap_coordinate(Y[P, 1], box)
+        W[P, 1] = v
+        M[P, 1] = m
+        z, m = _wrap_coordinate(Y[P, 2], box)
+        W[P, 2] = z
+        M[P, 2] = m
+
+    # cell counts: widest grid whose cells are still >= the required width
+    nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))
+    nc1 = max(1, int(math.floor(box / r_cut)))
+    nc2 = nc1
+    # a sparse system (tiny cut-off, big box) could ask for far more cells
+    # than memory allows; coarser cells stay correct (only wider than
+    # needed), so the count is capped at max_cells
+    limit = max(max_cells, 1)
+    while nc0 * nc1 * nc2 > limit:
+        f = (nc0 * nc1 * nc2 / limit) ** (1.0 / 3.0) * 1.01
+        nc0 = max(1, int(nc0 / f))
+        nc1 = max(1, int(nc1 / f))
+        nc2 = max(1, int(nc2 / f))
+    h0 = box / nc0
+    h1 = box / nc1
+    h2 = box / nc2
+    n_cells = nc0 * nc1 * nc2
+    cell_of = np.empty(n_pts, dtype=np.int64)
+    counts = np.zeros(n_cells + 1, dtype=np.int64)
+    for P in range(n_pts):
+        c0 = min(int(W[P, 0] / h0), nc0 - 1)
+        c1 = min(int(W[P, 1] / h1), nc1 - 1)
+        c2 = min(int(W[P, 2] / h2), nc2 - 1)
+        c = (c0 * nc1 + c1) * nc2 + c2
+        cell_of[P] = c
+        counts[c + 1] += 1
+    start = np.cumsum(counts)
+    # stable counting sort: points of a cell in increasing index order
+    order = np.empty(n_pts, dtype=np.int64)
+    fill = start[:-1].copy()
+    for P in range(n_pts):
+        c = cell_of[P]
+        order[fill[c]] = P
+        fill[c] += 1
+
+    return W, M, nc0, nc1, nc2, cell_of, start, order
+
+
+@njit(cache=True, inline="always")
+def _neighbour_cell(t, n):
+    """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
+    if t < 0:
+        return t + n, -1
+    if t >= n:
+        return t - n, 1
+    return t, 0
+
+
+
+@njit(cache=True)
+def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells,
+                 cp_int, fp_p, fp_q):
+    """Every pair of fine points closer than ``r_list``, through coarse points.
+
+    Each fine point belongs to one coarse point: the fine points of coarse
+    point P are ``fine_start[P] <= p < fine_start[P + 1]`` (fibres stored
+    consecutively).  If two fine points are within ``r_list``, their coarse
+    points are within ``coarse_cut = r_list + 2 d`` (d: the largest distance
+    from a fine point to its coarse point).  So a cell list over the coarse
+    points at ``coarse_cut`` finds every coarse pair that can hold a close
+    fine pair, and each fine pair lies in exactly one coarse pair.
+
+    Each physical coarse pair is met once and oriented P < Q (or, P = Q: a
+    point and its own periodic image, the image positive in lexicographic
+    order); the genuine self-pairs of a fibre (same fibre, zero image) are
+    left out.  A coarse pair with at least one close fine pair is written as
+    ``cp_int[k] = (P, Q, m_0, m_1, m_2, begin)`` (m: the image between the
+    unwrapped points in the frame of ``strain``; its fine pairs are
+    ``fp_p[begin:], fp_q[begin:]`` up to the next record's begin), its fine
+    pairs in (p, q) order.  Only fine points within ``r_list + d`` of the
+    other coarse point can have a partner (triangle inequality): the others
+    are skipped.  Returns (number of coarse pairs, number of fine pairs), or
+    (-1, -1) if an output array is too short.
+    """
+    n_c = Yc.shape[0]
+    g = strain
+    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Yc, box, g, coarse_cut, max_cells)
+    rl2 = r_list * r_list
+    cc2 = coarse_cut * coarse_cut
+    d_own = 0.5 * (coarse_cut - r_list)
+    pre2 = (r_list + d_own) * (r_list + d_own) * (1.0 + 1e-12)
+    cap_c = cp_int.shape[0]
+    cap_f = fp_p.shape[0]
+    n_cp = 0
+    n_fp = 0
+    # the coarse data in cell order: a neighbour cell's points are contiguous
+    Ws = np.empty((n_c, 3))
+    Ms = np.empty((n_c, 3), dtype=np.int64)
+    for idx in range(n_c):
+        Q = order[idx]
+        for j in range(3):
+            Ws[idx, j] = W[Q, j]
+            Ms[idx, j] = M[Q, j]
+    # with at least 3 cells per direction the 27 neighbour cells are distinct
+    # and hold no second image of a point: each physical pair is then met
+    # once from one of its two cells (half the stencil; in its own cell, the
+    # later point).  Smaller boxes use the full stencil with Q >= P.
+    half = nc0 >= 3 and nc1 >= 3 and nc2 >= 3
+    n_cells = start.shape[0] - 1
+    for c in range(n_cells):
+        c2 = c % nc2
+        c1 = (c // nc2) % nc1
+        c0 = c // (nc1 * nc2)
+        for iP in range(start[c], start[c + 1]):
+            A = order[iP]
+            for o0 in range(-1, 2):
+                t0, i0 = _neighbour_cell(c0 + o0, nc0)
+                for o1 in range(-1, 2):
+                    t1, i1 = _neighbour_cell(c1 + o1, nc1)
+                    for o2 in range(-1, 2):
+                        if half and (o0 < 0 or (o0 == 0 and (o1 < 0 or (o1 == 0 and o2 < 0)))):
+                            continue
+                        t2, i2 = _neighbour_cell(c2 + o2, nc2)
+                        cn = (t0 * nc1 + t1) * nc2 + t2
+                        lo = start[cn]
+                        if half and o0 == 0 and o1 == 0 and o2 == 0:
+                            lo = iP + 1
+                        for idx in range(lo, start[cn + 1]):
+                            B = order[idx]
+                            if not half and B < A:
+                                continue
+                            du = Ws[iP, 0] - (Ws[idx, 0] + box * i0)
+                            dy = Ws[iP, 1] - (Ws[idx, 1] + box * i1)
+                            dz = Ws[iP, 2] - (Ws[idx, 2] + box * i2)
+                            dx = du + g * dy
+                            if dx * dx + dy * dy + dz * dz >= cc2:
+                                continue
+                            # total image between the unwrapped points
+                            m0 = i0 + Ms[iP, 0] - Ms[idx, 0]
+                            m1 = i1 + Ms[iP, 1] - Ms[idx, 1]
+                            m2 = i2 + Ms[iP, 2] - Ms[idx, 2]
+                            if A == B:
+                                # own image: count +m, not -m (full stencil only)
+                                if not (m0 > 0 or (m0 == 0 and (m1 > 0
+                                                                or (m1 == 0 and m2 > 0)))):
+                                    continue
+                                P = A
+                                Q = B
+                            elif A < B:
+                                P = A
+                                Q = B
+                            else:
+                                # orient P < Q: the image flips with the sides
+                                P = B
+                                Q = A
+                                m0 = -m0
+                                m1 = -m1
+                                m2 = -m2
+                            if (coarse_fibre[P] == coarse_fibre[Q] and m0 == 0 and m1 == 0
+                                    and m2 == 0):
+                                continue             # a fibre with itself
+                            # lab offset of Q's image: r = Y_P - (Y_Q + o)
+                            ox = box * (m0 + g * m1)
+                            oy = box * m1
+                            oz = box * m2
+                            begin = n_fp
+                            for pf in range(fine_start[P], fine_start[P + 1]):
+                                vx = Yf[pf, 0] - Yc[Q, 0] - ox
+                                vy = Yf[pf, 1] - Yc[Q, 1] - oy
+                                vz = Yf[pf, 2] - Yc[Q, 2] - oz
+                                if vx * vx + vy * vy + vz * vz >= pre2:
+                                    continue
+                                for qf in range(fine_start[Q], fine_start[Q + 1]):
+                                    rx = Yf[pf, 0] - Yf[qf, 0] - ox
+                                    ry = Yf[pf, 1] - Yf[qf, 1] - oy
+                                    rz = Yf[pf, 2] - Yf[qf, 2] - oz
+                                    if rx * rx + ry * ry + rz * rz >= rl2:
+                                        continue
+                                    if n_fp >= cap_f:
+                                        return -1, -1
+                                    fp_p[n_fp] = pf
+                                    fp_q[n_fp] = qf
+                                    n_fp += 1
+                            if n_fp == begin:
+                                continue
+                            if n_cp >= cap_c:
+                                return -1, -1
+                            cp_int[n_cp, 0] = P
+                            cp_int[n_cp, 1] = Q
+                            cp_int[n_cp, 2] = m0
+                            cp_int[n_cp, 3] = m1
+                            cp_int[n_cp, 4] = m2
+                            cp_int[n_cp, 5] = begin
+                            n_cp += 1
+    return n_cp, n_fp
+
+
+@njit(cache=True)
+def _nonaffine_closing(Yf, Yf_build, dg, n_per_fibre, self_images):
+    """How much closer than at the build any two points can have come,
+    apart from the strain term: the sum of the two largest per-fibre
+    non-affine displacements ``|Y - Y_b - dg y e_x|`` (y: the current
+    height), or twice the largest if a fibre can meet its own image."""
+    d1 = 0.0
+    d2 = 0.0
+    n_f = Yf.shape[0] // n_per_fibre
+    for f in range(n_f):
+        m2 = 0.0
+        for p in range(f * n_per_fibre, (f + 1) * n_per_fibre):
+            dx = Yf[p, 0] - Yf_build[p, 0] - dg * Yf[p, 1]
+            dy = Yf[p, 1] - Yf_build[p, 1]
+            dz = Yf[p, 2] - Yf_build[p, 2]
+            m2 = max(m2, dx * dx + dy * dy + dz * dz)
+        m = math.sqrt(m2)
+        if m > d1:
+            d2 = d1
+            d1 = m
+        elif m > d2:
+            d2 = m
+    return 2.0 * d1 if self_images else d1 + d2
+
+
+class PairList:
+    """A canonical list of close point pairs (the output of `find_pairs`).
+
+    ``coarse`` (n, 5): P, Q and the image ``m`` (unreduced-strain frame) of
+    each coarse pair, sorted; ``start`` (n + 1,): its fine pairs are
+    ``fine_p[start[k]:start[k+1]]``, ``fine_q[...]``, in (p, q) order.
+    """
+
+    __slots__ = ("coarse", "start", "fine_p", "fine_q")
+
+    def __init__(self, coarse, start, fine_p, fine_q):
+        self.coarse = coarse
+        self.start = start
+        self.fine_p = fine_p
+        self.fine_q = fine_q
+
+    def __len__(self):
+        return self.coarse.shape[0]
+
+
+def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells):
+    """All fine point pairs closer than ``r_list``, in canonical order.
+
+    ``strain`` is the unreduced strain g: the search runs at the reduced
+    strain, and the images are converted back (``m_0 -> m_0 - k m_1`` for
+    ``g = g_r + k``) so that they name the same lattice vector at any later
+    strain.  See `_build_pairs` for the rest.
+    """
+    g = float(strain)
+    g_r = g - math.floor(g + 0.5)
+    k = int(round(g - g_r))
+    cap_c = max(1024, 4 * Yc.shape[0])
+    cap_f = max(4096, 8 * Yf.shape[0])
+    while True:
+        cp_int = np.empty((cap_c, 6), dtype=np.int64)
+        fp_p = np.empty(cap_f, dtype=np.int64)
+        fp_q = np.empty(cap_f, dtype=np.int64)
+        n_cp, n_fp = _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, g_r, r_list,
+                                  coarse_cut, max_cells, cp_int, fp_p, fp_q)
+        if n_cp >= 0:
+            break
+        cap_c *= 4                     # rare: more close pairs than guessed
+        cap_f *= 4
+    cp = cp_int[:n_cp]
+    begin = cp[:, 5]
+    length = np.diff(np.append(begin, n_fp))
+    coarse = cp[:, :5].copy()
+    coarse[:, 2] -= k * coarse[:, 3]
+    order = np.lexsort(coarse.T[::-1])
+    coarse = np.ascontiguousarray(coarse[order])
+    length = length[order]
+    start = np.zeros(n_cp + 1, dtype=np.int64)
+    np.cumsum(length, out=start[1:])
+    # the fine pairs of the sorted coarse pairs, each block kept in (p, q) order
+    src = np.repeat(begin[order] - start[:-1], length) + np.arange(n_fp)
+    return PairList(coarse, start, np.ascontiguousarray(fp_p[:n_fp][src]),
+                    np.ascontiguousarray(fp_q[:n_fp][src]))
+
+
+class StericPairList:
+    """A Verlet list of steric point pairs, reused while it is provably valid.
+
+    Parameters
+    ----------
+    skin : float
+        Extra reach of the list beyond the cut-off (>= 0).  0 builds a new
+        list at every call.  Larger skins are rebuilt less often but hold
+        more pairs; see the module docstring for the validity test.
+
+    Attributes
+    ----------
+    builds, reuses : int
+        How often the list was built, and reused without a search.
+    """
+
+    def __init__(self, skin: float):
+        skin = float(skin)
+        if not (math.isfinite(skin) and skin >= 0):
+            raise ValueError(f"skin must be finite and >= 0, got {skin!r}")
+        self.skin = skin
+        self.builds = 0
+        self.reuses = 0
+        self._key = None
+        self._list = None
+        self._Y_build = None
+        self._g_build = 0.0
+
+    def reset(self):
+        """Forget the list (the next call searches)."""
+        self._key = None
+        self._list = None
+        self._Y_build = None
+
+    def pairs(self, key, Yc, coarse_fibre, Yf, fine_start, box, strain, r_cut, d_max,
+              max_cells, n_per_fibre, length):
+        """A list holding every fine pair closer than ``r_cut`` now.
+
+        ``key`` names the grid and its layout (a new key forces a search);
+        ``d_max`` is the largest fine-to-coarse distance now; ``n_per_fibre``
+        fine points per fibre, ``length`` the fibre length.  Returns None if
+        the box is too small for the coarse search (the caller then lists
+        with every fine point its own coarse point).
+        """
+        g = float(strain)
+        if (self._list is not None and self.skin > 0 and key == self._key
+                and self._Y_build.shape == Yf.shape):
+            dg = g - self._g_build
+            # a point and an image of its own fibre are at least L - l apart
+            # (the shortest lattice vector is L for |g| <= 1/2, a chord at
+            # most l): only if that is within r_c can a fibre meet itself
+            self_images = length + r_cut >= box
+            closing = _nonaffine_closing(Yf, self._Y_build, dg, n_per_fibre, self_images)
+            if closing + abs(dg) * r_cut <= self.skin * (1.0 - 1e-9):
+                self.reuses += 1
+                return self._list
+        r_list = (r_cut + self.skin) * (1.0 + 1e-12)
+        coarse_cut = (r_list + 2.0 * d_max) * (1.0 + 1e-12)
+        g_r = g - math.floor(g + 0.5)
+        if box < coarse_cut * math.sqrt(1.0 + g_r * g_r):
+            return None
+        self._list = find_pairs(Yc, coarse_fibre, Yf, fine_start, box, g, r_list, coarse_cut,
+                                max_cells)
+        self._key = key
+        self._Y_build = Yf.copy() if self.skin > 0 else Yf
+        self._g_build = g
+        self.builds += 1
+        return self._list

@@ -1,0 +1,120 @@
+"""Steric pair lists: the Verlet list gives bitwise the numbers of a fresh search."""
+
+import numpy as np
+import pytest
+
+import fibrenet
+from fibrenet.core.chebyshev import discretisation
+from fibrenet.core.steric_pairs import StericPairList
+from fibrenet.core.sterics import steric_forces
+from fibrenet.network import random_network
+
+A = 0.01
+BOX = 1.0
+
+
+def _network():
+    return random_network(30, box=BOX, n_tangent=8, seed=4, link_cutoff=0.15)
+
+
+def _same(a, b):
+    """Steric results (with contacts) equal to the last bit."""
+    (ra, ca), (rb, cb) = a, b
+    assert np.array_equal(ra.forces, rb.forces)
+    assert np.array_equal(ra.stress, rb.stress)
+    assert ra.min_distance == rb.min_distance
+    for fa, fb in zip(ca, cb):
+        assert np.array_equal(fa, fb)
+
+
+def test_reused_list_gives_bitwise_the_fresh_search():
+    """A moving, shearing configuration: the kept list (skin 2 delta) against
+    a new search at every call, through rebuilds and across the strain
+    reduction at g = 1/2."""
+    net = _network()
+    disc = net.discretisation
+    rng = np.random.default_rng(0)
+    X = net.positions.copy()
+    plist = StericPairList(2 * A)
+    n_hits = 0
+    for step, g in enumerate(np.linspace(0.40, 0.60, 41)):
+        # affine motion with the strain, plus a random non-affine drift
+        if step:
+            X[..., 0] += (g - g_prev) * X[..., 1]
+            X += 0.001 * rng.standard_normal((X.shape[0], 1, 3))
+        g_prev = g
+        kw = dict(groups=net.groups, contacts=True)
+        kept = steric_forces(X, disc, BOX, g, A, 1.0, pair_list=plist, **kw)
+        fresh = steric_forces(X, disc, BOX, g, A, 1.0, **kw)
+        _same(kept, fresh)
+        n_hits += len(kept[1].fibres)
+    assert n_hits > 0
+    # both paths were exercised: reuses, and rebuilds when points had moved
+    assert plist.reuses > 10
+    assert plist.builds > 1
+
+
+def test_list_is_rebuilt_when_a_point_may_have_closed_the_skin():
+    skin = 2 * A
+    # box 1 = fibre length: a fibre can meet its own image, so one fibre
+    # moving by half the skin may have closed it
+    net = _network()
+    X = net.positions.copy()
+    plist = StericPairList(skin)
+    steric_forces(X, net.discretisation, BOX, 0.0, A, 1.0, pair_list=plist)
+    steric_forces(X, net.discretisation, BOX, 0.0, A, 1.0, pair_list=plist)
+    assert (plist.builds, plist.reuses) == (1, 1)
+    X[3] += [0.0, 0.0, 0.51 * skin]
+    steric_forces(X, net.discretisation, BOX, 0.0, A, 1.0, pair_list=plist)
+    assert plist.builds == 2
+    # a pure strain change: pairs can close by |dg| r_c
+    X[..., 0] += 0.45 * X[..., 1]
+    steric_forces(X, net.discretisation, BOX, 0.45, A, 1.0, pair_list=plist)
+    assert (plist.builds, plist.reuses) == (2, 2)
+    X[..., 0] += 0.1 * X[..., 1]
+    steric_forces(X, net.discretisation, BOX, 0.55, A, 1.0, pair_list=plist)
+    assert plist.builds == 3
+    # box 1.5: only pairs of different fibres, the two largest moves count
+    net = random_network(30, box=1.5, n_tangent=8, seed=4, link_cutoff=0.15)
+    X = net.positions.copy()
+    plist = StericPairList(skin)
+    steric_forces(X, net.discretisation, 1.5, 0.0, A, 1.0, pair_list=plist)
+    X[3] += [0.0, 0.9 * skin, 0.0]
+    steric_forces(X, net.discretisation, 1.5, 0.0, A, 1.0, pair_list=plist)
+    assert (plist.builds, plist.reuses) == (1, 1)
+    X[7] += [0.0, -0.11 * skin, 0.0]
+    steric_forces(X, net.discretisation, 1.5, 0.0, A, 1.0, pair_list=plist)
+    assert plist.builds == 2
+
+
+def test_skin_does_not_change_a_sheared_run():
+    """Simulation with implicit and explicit sterics: the stress series and
+    positions of skin 0 (a search every step) and skin 2 delta agree bitwise."""
+    net = _network()
+    # explicit links are stable only below dt ~ 1e-4 at K_c = 800
+    for scheme, dt in (("implicit", 5e-4), ("explicit", 5e-5)):
+        outs = []
+        for skin in (0.0, 2.0):
+            sim = fibrenet.Simulation(net.positions, radius=A, bending_stiffness=1.0, dt=dt,
+                                      links=net.links, crosslink_stiffness=800.0, box=BOX,
+                                      link_scheme=scheme, time_scheme="bdf2",
+                                      sterics=fibrenet.Sterics(0.3, scheme=scheme, skin=skin),
+                                      flow=fibrenet.OscillatoryShear(1.0))
+            stress = [sim.step()[1].copy() for _ in range(30)]
+            outs.append((sim.positions, np.array(stress), sim.steric_pairs))
+        assert np.array_equal(outs[0][0], outs[1][0])
+        assert np.array_equal(outs[0][1], outs[1][1])
+        assert np.abs(outs[0][1][:, :, -1]).max() > 0          # sterics did act
+        assert outs[0][2].reuses == 0 and outs[1][2].reuses > 0
+
+
+def test_skin_is_validated():
+    with pytest.raises(ValueError, match="skin"):
+        StericPairList(-1.0)
+    with pytest.raises(ValueError, match="skin"):
+        fibrenet.Sterics(1.0, skin=float("nan"))
+    disc = discretisation(8, 3, 1.0)
+    X = np.zeros((1, 9, 3))
+    X[0, :, 0] = disc.s_position
+    with pytest.raises(TypeError, match="pair_list"):
+        steric_forces(X, disc, 2.0, 0.0, A, 1.0, pair_list=0.5)
