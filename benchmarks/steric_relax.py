@@ -5,7 +5,8 @@ solve with the implicit links, BDF2), relaxes it at zero strain for
 ``--relax`` time units, then shears it at ``--amplitude`` for ``--cycles``;
 prints, every ``--every`` steps, the closest approach of steric quadrature
 points of different fibres (in units of a), the number of contacts, PCG
-iterations and wall time per step (BENCHMARKS.md section 3f).
+iterations and wall time per step (BENCHMARKS.md section 3f), and how often
+the steric pair list had to be searched again (``--skin``).
 
     NUMBA_NUM_THREADS=1 python benchmarks/steric_relax.py NETWORK.nc --eps0 1
 """
@@ -55,6 +56,8 @@ def main():
     p.add_argument("--amplitude", type=float, default=1.0)
     p.add_argument("--cycles", type=float, default=1.0)
     p.add_argument("--every", type=int, default=25)
+    p.add_argument("--skin", type=float, default=2.0,
+                   help="steric pair-list skin in units of delta (fibrenet.Sterics.skin)")
     p.add_argument("--ei", type=float, default=6.557)
     p.add_argument("--time-scheme", default="bdf2",
                    choices=["bdf2", "backward_euler", "crank_nicolson"])
@@ -69,7 +72,7 @@ def main():
             positions, radius=a, bending_stiffness=np.full(net.n_fibres, args.ei), dt=args.dt,
             flow=flow, length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
             links=links, crosslink_stiffness=800.0, box=net.box, link_scheme="implicit",
-            time_scheme=args.time_scheme, sterics=fibrenet.Sterics(eps0, scheme=args.scheme))
+            time_scheme=args.time_scheme, sterics=fibrenet.Sterics(eps0, scheme=args.scheme, skin=args.skin))
 
     relax_eps0 = args.eps0 if args.relax_eps0 is None else args.relax_eps0
     print(f"# eps0 {args.eps0} (relaxation {relax_eps0}), scheme {args.scheme}, "
@@ -108,7 +111,8 @@ def main():
         print(f"# {name}: {n_steps} steps, {time.perf_counter() - t_phase:.1f} s; closest "
               f"approach per step / a: min {q[0]:.3f}, 1% {q[1]:.3f}, 10% {q[2]:.3f}, median "
               f"{q[3]:.3f}; steps below 1 a: {np.mean(per_step < 1):.1%}, below 2 a: "
-              f"{np.mean(per_step < 2):.1%}", flush=True)
+              f"{np.mean(per_step < 2):.1%}; pair-list searches {sim.steric_pairs.builds} "
+              f"(skin {args.skin:g} delta)", flush=True)
         if abs(sim.strain) < 1e-9:
             linked = set(map(tuple, np.sort(net.link_fibres, axis=1)))
             for w in (1.0, 2.0):
