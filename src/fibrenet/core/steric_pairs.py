@@ -118,7 +118,7 @@ def _neighbour_cell(t, n):
 
 @njit(cache=True)
 def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells,
-                 cp_int, fp_p, fp_q):
+                 cp_int, fp_p, fp_q0, fp_q1):
     """Every pair of fine points closer than ``r_list``, through coarse points.
 
     Each fine point belongs to one coarse point: the fine points of coarse
@@ -134,11 +134,12 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
     order); the genuine self-pairs of a fibre (same fibre, zero image) are
     left out.  A coarse pair with at least one close fine pair is written as
     ``cp_int[k] = (P, Q, m_0, m_1, m_2, begin)`` (m: the image between the
-    unwrapped points in the frame of ``strain``; its fine pairs are
-    ``fp_p[begin:], fp_q[begin:]`` up to the next record's begin), its fine
-    pairs in (p, q) order.  Only fine points within ``r_list + d`` of the
+    unwrapped points in the frame of ``strain``; its fine pairs are the runs
+    ``fp_p[k]`` with ``fp_q0[k] <= q < fp_q1[k]``, k from begin up to the
+    next record's begin: a point's partners along the other fibre are
+    mostly one contiguous run), its fine pairs in (p, q) order.  Only fine points within ``r_list + d`` of the
     other coarse point can have a partner (triangle inequality): the others
-    are skipped.  Returns (number of coarse pairs, number of fine pairs), or
+    are skipped.  Returns (number of coarse pairs, number of runs), or
     (-1, -1) if an output array is too short.
     """
     n_c = Yc.shape[0]
@@ -229,17 +230,23 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
                                 vz = Yf[pf, 2] - Yc[Q, 2] - oz
                                 if vx * vx + vy * vy + vz * vz >= pre2:
                                     continue
+                                last = -2
                                 for qf in range(fine_start[Q], fine_start[Q + 1]):
                                     rx = Yf[pf, 0] - Yf[qf, 0] - ox
                                     ry = Yf[pf, 1] - Yf[qf, 1] - oy
                                     rz = Yf[pf, 2] - Yf[qf, 2] - oz
                                     if rx * rx + ry * ry + rz * rz >= rl2:
                                         continue
-                                    if n_fp >= cap_f:
-                                        return -1, -1
-                                    fp_p[n_fp] = pf
-                                    fp_q[n_fp] = qf
-                                    n_fp += 1
+                                    if qf == last + 1:
+                                        fp_q1[n_fp - 1] = qf + 1      # extend the run
+                                    else:
+                                        if n_fp >= cap_f:
+                                            return -1, -1
+                                        fp_p[n_fp] = pf
+                                        fp_q0[n_fp] = qf
+                                        fp_q1[n_fp] = qf + 1
+                                        n_fp += 1
+                                    last = qf
                             if n_fp == begin:
                                 continue
                             if n_cp >= cap_c:
@@ -283,17 +290,24 @@ class PairList:
     """A canonical list of close point pairs (the output of `find_pairs`).
 
     ``coarse`` (n, 5): P, Q and the image ``m`` (unreduced-strain frame) of
-    each coarse pair, sorted; ``start`` (n + 1,): its fine pairs are
-    ``fine_p[start[k]:start[k+1]]``, ``fine_q[...]``, in (p, q) order.
+    each coarse pair, sorted; ``start`` (n + 1,): its fine pairs are the
+    runs ``k`` in ``start[k]:start[k+1]``: point ``fine_p[k]`` with the points
+    ``fine_q0[k] <= q < fine_q1[k]``, in (p, q) order.
     """
 
-    __slots__ = ("coarse", "start", "fine_p", "fine_q")
+    __slots__ = ("coarse", "start", "fine_p", "fine_q0", "fine_q1")
 
-    def __init__(self, coarse, start, fine_p, fine_q):
+    def __init__(self, coarse, start, fine_p, fine_q0, fine_q1):
         self.coarse = coarse
         self.start = start
         self.fine_p = fine_p
-        self.fine_q = fine_q
+        self.fine_q0 = fine_q0
+        self.fine_q1 = fine_q1
+
+    @property
+    def n_pairs(self):
+        """Number of fine point pairs listed."""
+        return int((self.fine_q1 - self.fine_q0).sum())
 
     def __len__(self):
         return self.coarse.shape[0]
@@ -311,13 +325,14 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
     g_r = g - math.floor(g + 0.5)
     k = int(round(g - g_r))
     cap_c = max(1024, 4 * Yc.shape[0])
-    cap_f = max(4096, 8 * Yf.shape[0])
+    cap_f = max(4096, 4 * Yf.shape[0])
     while True:
         cp_int = np.empty((cap_c, 6), dtype=np.int64)
         fp_p = np.empty(cap_f, dtype=np.int64)
-        fp_q = np.empty(cap_f, dtype=np.int64)
+        fp_q0 = np.empty(cap_f, dtype=np.int64)
+        fp_q1 = np.empty(cap_f, dtype=np.int64)
         n_cp, n_fp = _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, g_r, r_list,
-                                  coarse_cut, max_cells, cp_int, fp_p, fp_q)
+                                  coarse_cut, max_cells, cp_int, fp_p, fp_q0, fp_q1)
         if n_cp >= 0:
             break
         cap_c *= 4                     # rare: more close pairs than guessed
@@ -335,7 +350,8 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
     # the fine pairs of the sorted coarse pairs, each block kept in (p, q) order
     src = np.repeat(begin[order] - start[:-1], length) + np.arange(n_fp)
     return PairList(coarse, start, np.ascontiguousarray(fp_p[:n_fp][src]),
-                    np.ascontiguousarray(fp_q[:n_fp][src]))
+                    np.ascontiguousarray(fp_q0[:n_fp][src]),
+                    np.ascontiguousarray(fp_q1[:n_fp][src]))
 
 
 class StericPairList:

@@ -123,8 +123,8 @@ _SQRT2 = math.sqrt(2.0)
 
 @njit(cache=True)
 def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, box, strain,
-                   k_shift, prefactor, delta, r_cut, with_energy, coarse, start, fine_p, fine_q,
-                   force_out, stress_out, with_contacts, rec_int, rec_real):
+                   k_shift, prefactor, delta, r_cut, with_energy, coarse, start, fine_p, fine_q0,
+                   fine_q1, force_out, stress_out, with_contacts, rec_int, rec_real):
     """Steric forces on the fine points, summed over a pair list.
 
     The list (`steric_pairs.find_pairs`) holds coarse pairs (P, Q, image)
@@ -220,58 +220,60 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
             fy = 0.0
             fz = 0.0
             while k < end and fine_p[k] == pf:
-                qf = fine_q[k]
+                q0 = fine_q0[k]
+                q1 = fine_q1[k]
                 k += 1
-                rx = px - Yf[qf, 0]
-                ry = py - Yf[qf, 1]
-                rz = pz - Yf[qf, 2]
-                r2 = rx * rx + ry * ry + rz * rz
-                if r2 >= rc2:
-                    continue
-                if r2 < min_d2:
-                    min_d2 = r2
-                r = math.sqrt(r2)
-                ww = wP * weight[qf]
-                if with_energy:
-                    energy += prefactor * (math.erfc(r * inv_s) - e_cut
-                                           - (r_cut - r) * g_cut) * ww
-                ex = math.exp(-r2 * inv_2d2)
-                inv_r = 1.0 / r if r > 0.0 else 0.0
-                # -de/dr > 0: repulsive
-                c_f = dprefactor * (ex - exp_cut) * ww * inv_r
-                hit = True
-                if with_contacts:
-                    # e''(r) w w r_hat r_hat^T (the force shift is linear in
-                    # r: e'' is the erfc's)
-                    c_h = dprefactor * ex * ww * inv_r * inv_d2
-                    h00 += c_h * rx * rx
-                    h01 += c_h * rx * ry
-                    h02 += c_h * rx * rz
-                    h11 += c_h * ry * ry
-                    h12 += c_h * ry * rz
-                    h22 += c_h * rz * rz
-                    tr = c_h * r2
-                    wsum += tr
-                    wsP += tr * fine_s[pf]
-                    wsQ += tr * fine_s[qf]
-                gx = c_f * rx
-                gy = c_f * ry
-                gz = c_f * rz
-                fx += gx
-                fy += gy
-                fz += gz
-                force_out[qf, 0] -= gx
-                force_out[qf, 1] -= gy
-                force_out[qf, 2] -= gz
-                s00 += rx * gx
-                s01 += rx * gy
-                s02 += rx * gz
-                s10 += ry * gx
-                s11 += ry * gy
-                s12 += ry * gz
-                s20 += rz * gx
-                s21 += rz * gy
-                s22 += rz * gz
+                for qf in range(q0, q1):
+                    rx = px - Yf[qf, 0]
+                    ry = py - Yf[qf, 1]
+                    rz = pz - Yf[qf, 2]
+                    r2 = rx * rx + ry * ry + rz * rz
+                    if r2 >= rc2:
+                        continue
+                    if r2 < min_d2:
+                        min_d2 = r2
+                    r = math.sqrt(r2)
+                    ww = wP * weight[qf]
+                    if with_energy:
+                        energy += prefactor * (math.erfc(r * inv_s) - e_cut
+                                               - (r_cut - r) * g_cut) * ww
+                    ex = math.exp(-r2 * inv_2d2)
+                    inv_r = 1.0 / r if r > 0.0 else 0.0
+                    # -de/dr > 0: repulsive
+                    c_f = dprefactor * (ex - exp_cut) * ww * inv_r
+                    hit = True
+                    if with_contacts:
+                        # e''(r) w w r_hat r_hat^T (the force shift is linear in
+                        # r: e'' is the erfc's)
+                        c_h = dprefactor * ex * ww * inv_r * inv_d2
+                        h00 += c_h * rx * rx
+                        h01 += c_h * rx * ry
+                        h02 += c_h * rx * rz
+                        h11 += c_h * ry * ry
+                        h12 += c_h * ry * rz
+                        h22 += c_h * rz * rz
+                        tr = c_h * r2
+                        wsum += tr
+                        wsP += tr * fine_s[pf]
+                        wsQ += tr * fine_s[qf]
+                    gx = c_f * rx
+                    gy = c_f * ry
+                    gz = c_f * rz
+                    fx += gx
+                    fy += gy
+                    fz += gz
+                    force_out[qf, 0] -= gx
+                    force_out[qf, 1] -= gy
+                    force_out[qf, 2] -= gz
+                    s00 += rx * gx
+                    s01 += rx * gy
+                    s02 += rx * gz
+                    s10 += ry * gx
+                    s11 += ry * gy
+                    s12 += ry * gz
+                    s20 += rz * gx
+                    s21 += rz * gy
+                    s22 += rz * gz
             force_out[pf, 0] += fx
             force_out[pf, 1] += fy
             force_out[pf, 2] += fz
@@ -654,7 +656,7 @@ def _listed_sum(X, E_fine, w_fine, length, grp, ng, box, strain, prefactor, delt
     energy, dmin, n_rec = _listed_forces(Yf, lay.weight, lay.fine_s, lay.coarse_fibre,
                                          lay.coarse_pos, grp, box, g_r, k_shift, prefactor,
                                          delta, r_cut, with_energy, lst.coarse, lst.start,
-                                         lst.fine_p, lst.fine_q, f_pts, stress, with_contacts,
+                                         lst.fine_p, lst.fine_q0, lst.fine_q1, f_pts, stress, with_contacts,
                                          rec_int, rec_real)
     if not with_energy:
         energy = np.nan
