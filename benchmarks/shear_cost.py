@@ -38,21 +38,27 @@ from fibrenet.network import random_network
 from fibrenet.simulation import Simulation, Sterics
 
 
-def per_fibre_step(sim, n_steps, warmup):
-    """Best of 3 timings of n_steps steps after warmup steps, us per fibre-step,
-    and the steric pair searches per 100 timed steps."""
-    for _ in range(max(warmup, 3)):
+def block_time(sim, n_steps):
+    """Wall time per fibre-step (us) of n_steps steps."""
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
         sim.step()
-    best = np.inf
-    pl = getattr(sim, "steric_pairs", None)
-    b0 = pl.builds if pl is not None else 0
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(n_steps):
-            sim.step()
-        best = min(best, (time.perf_counter() - t0) / n_steps)
-    searches = 100.0 * (pl.builds - b0) / (3 * n_steps) if pl is not None else 0.0
-    return best / sim.n_fibres * 1e6, searches
+    return (time.perf_counter() - t0) / n_steps / sim.n_fibres * 1e6
+
+
+def interleaved(sims, n_steps, rounds):
+    """Best block time of each simulation, the blocks taken in turn (core,
+    explicit, implicit, core, ...) so that the VM's drifting speed (10-30%
+    here) hits all of them alike; and pair searches per 100 timed steps."""
+    best = {k: np.inf for k in sims}
+    b0 = {k: getattr(s, "steric_pairs", None) and s.steric_pairs.builds for k, s in sims.items()}
+    for _ in range(rounds):
+        for k, s in sims.items():
+            best[k] = min(best[k], block_time(s, n_steps))
+    searches = {k: (100.0 * (s.steric_pairs.builds - b0[k]) / (rounds * n_steps)
+                    if getattr(s, "steric_pairs", None) is not None else 0.0)
+                for k, s in sims.items()}
+    return best, searches
 
 
 def kernel_time(fn, n_rep=5):
@@ -70,8 +76,10 @@ def main():
     p.add_argument("--warmup", type=int, default=300,
                    help="steps run before timing (the random network's transient)")
     p.add_argument("--fibres", type=int, nargs="+", default=[300, 3000])
+    p.add_argument("--rounds", type=int, default=5, help="timed blocks per simulation")
     args = p.parse_args()
-    print(f"# threads = {numba.get_num_threads()}, warm-up {args.warmup} steps")
+    print(f"# threads = {numba.get_num_threads()}, warm-up {args.warmup} steps, best of "
+          f"{args.rounds} interleaved blocks")
     print("| fibres | links | core us/fibre-step | explicit links + sterics | ratio | searches "
           "/ 100 steps | implicit links + sterics | ratio | PCG its | searches / 100 steps | "
           "link kernel ms | steric: search + sum ms | steric: kept list ms |")
@@ -84,13 +92,18 @@ def main():
         n_steps = max(20, 6000 // nf)
         base = dict(radius=net.radius, bending_stiffness=6.557, dt=1e-4, flow=flow,
                     volume=box ** 3, groups=net.groups)
-        core, _ = per_fibre_step(Simulation(net.positions, **base), n_steps, 3)
-        res = {}
+        sims = {"core": Simulation(net.positions, **base)}
         for scheme in ("explicit", "implicit"):
-            sim = Simulation(net.positions, links=net.links, crosslink_stiffness=800.0, box=box,
-                             link_scheme=scheme, sterics=Sterics(1.0, scheme=scheme), **base)
-            t, searches = per_fibre_step(sim, n_steps, args.warmup)
-            res[scheme] = (t, sim.mean_solver_iterations, searches)
+            sims[scheme] = Simulation(net.positions, links=net.links, crosslink_stiffness=800.0,
+                                      box=box, link_scheme=scheme,
+                                      sterics=Sterics(1.0, scheme=scheme), **base)
+        for s in sims.values():
+            for _ in range(max(args.warmup, 3)):
+                s.step()
+        best, searches = interleaved(sims, n_steps, args.rounds)
+        core = best["core"]
+        res = {k: (best[k], sims[k].mean_solver_iterations, searches[k])
+               for k in ("explicit", "implicit")}
         X = net.positions
         t_link = kernel_time(lambda: link_forces(X, net.links, net.discretisation, 800.0, box, 0.3,
                                                  groups=net.groups))

@@ -37,9 +37,10 @@ def test_reused_list_gives_bitwise_the_fresh_search():
     X = net.positions.copy()
     plist = StericPairList(2 * A)
     n_hits = 0
-    for step, g in enumerate(np.linspace(0.40, 0.60, 41)):
+    g_prev = 0.40
+    for g in np.linspace(0.40, 0.60, 41):
         # affine motion with the strain, plus a random non-affine drift
-        if step:
+        if g != g_prev:
             X[..., 0] += (g - g_prev) * X[..., 1]
             X += 0.001 * rng.standard_normal((X.shape[0], 1, 3))
         g_prev = g

@@ -381,6 +381,18 @@ class StericPairList:
         self._list = None
         self._Y_build = None
         self._g_build = 0.0
+        self._buffers = None
+
+    def buffers(self, n_fine, n_coarse):
+        """Work arrays (fine points, coarse points, fine-point forces), kept
+        between calls: fresh arrays of this size (9 MB each at 3000 fibres)
+        cost a page fault per 4 kB on first touch, measured as most of the
+        steric time per fibre growing 1.6x from 300 to 3000 fibres."""
+        b = self._buffers
+        if b is None or b[0].shape[0] != n_fine or b[1].shape[0] != n_coarse:
+            b = self._buffers = (np.empty((n_fine, 3)), np.empty((n_coarse, 3)),
+                                 np.empty((n_fine, 3)))
+        return b
 
     def reset(self):
         """Forget the list (the next call searches)."""
@@ -400,7 +412,7 @@ class StericPairList:
         """
         g = float(strain)
         if (self._list is not None and self.skin > 0 and key == self._key
-                and self._Y_build.shape == Yf.shape):
+                and self._Y_build is not None and self._Y_build.shape == Yf.shape):
             dg = g - self._g_build
             # a point and an image of its own fibre are at least L - l apart
             # (the shortest lattice vector is L for |g| <= 1/2, a chord at
@@ -418,7 +430,12 @@ class StericPairList:
         self._list = find_pairs(Yc, coarse_fibre, Yf, fine_start, box, g, r_list, coarse_cut,
                                 max_cells)
         self._key = key
-        self._Y_build = Yf.copy() if self.skin > 0 else Yf
+        if self.skin > 0:
+            if self._Y_build is None or self._Y_build.shape != Yf.shape:
+                self._Y_build = np.empty_like(Yf)
+            self._Y_build[:] = Yf
+        else:
+            self._Y_build = None
         self._g_build = g
         self.builds += 1
         return self._list

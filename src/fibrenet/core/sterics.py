@@ -631,8 +631,10 @@ def _listed_sum(X, E_fine, w_fine, length, grp, ng, box, strain, prefactor, delt
     for m in dict.fromkeys((m_two, 1)):
         lay = _layout(nf, w_fine, length, m)
         n_c = len(lay.coarse_idx)
-        Yf = np.empty((nf * n_f, 3))
-        Yc = np.empty((nf * n_c, 3))
+        if pair_list is not None and m == m_two:
+            Yf, Yc, f_pts = pair_list.buffers(nf * n_f, nf * n_c)
+        else:
+            Yf, Yc, f_pts = np.empty((nf * n_f, 3)), np.empty((nf * n_c, 3)), None
         # the largest distance (in space, so exact for any stretch of the
         # interpolant) from a fine point to its coarse point
         d_max = _resolved_points(X, E_T, lay.coarse_idx, lay.owner, Yf, Yc)
@@ -645,7 +647,8 @@ def _listed_sum(X, E_fine, w_fine, length, grp, ng, box, strain, prefactor, delt
     if lst is None:
         raise ValueError(f"box {box} is smaller than the steric cell width "
                          f"r_c sqrt(1 + g^2) = {r_cut * math.sqrt(1.0 + g_r * g_r)}")
-    f_pts = np.empty_like(Yf)
+    if f_pts is None:
+        f_pts = np.empty_like(Yf)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     if with_contacts:
         rec_int = np.empty((len(lst), 7), dtype=np.int64)
