@@ -337,21 +337,74 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
             break
         cap_c *= 4                     # rare: more close pairs than guessed
         cap_f *= 4
-    cp = cp_int[:n_cp]
-    begin = cp[:, 5]
-    length = np.diff(np.append(begin, n_fp))
-    coarse = cp[:, :5].copy()
-    coarse[:, 2] -= k * coarse[:, 3]
-    order = np.lexsort(coarse.T[::-1])
-    coarse = np.ascontiguousarray(coarse[order])
-    length = length[order]
+    coarse, start, run_p, run_q0, run_q1 = _canonical(cp_int, n_cp, fp_p, fp_q0, fp_q1, n_fp,
+                                                      k, Yc.shape[0])
+    return PairList(coarse, start, run_p, run_q0, run_q1)
+
+
+@njit(cache=True)
+def _less(a, b):
+    """Lexicographic (Q, m_0, m_1, m_2) order of two coarse-pair rows."""
+    for j in range(1, 5):
+        if a[j] != b[j]:
+            return a[j] < b[j]
+    return False
+
+
+@njit(cache=True)
+def _canonical(cp_int, n_cp, fp_p, fp_q0, fp_q1, n_fp, k_shift, n_coarse):
+    """The found coarse pairs sorted by (P, Q, m), m in the unreduced-strain
+    frame (``m_0 - k m_1``), with their runs moved along.  A counting sort by
+    P (each physical pair has one P), then an insertion sort of each P's few
+    pairs; O(n), where ``np.lexsort`` took 12 ms per search at 3000 fibres."""
+    coarse = np.empty((n_cp, 5), dtype=np.int64)
+    length = np.empty(n_cp, dtype=np.int64)
+    for i in range(n_cp):
+        nxt = cp_int[i + 1, 5] if i + 1 < n_cp else n_fp
+        length[i] = nxt - cp_int[i, 5]
+    count = np.zeros(n_coarse + 1, dtype=np.int64)
+    for i in range(n_cp):
+        count[cp_int[i, 0] + 1] += 1
+    for P in range(n_coarse):
+        count[P + 1] += count[P]
+    fill = count[:-1].copy()
+    order = np.empty(n_cp, dtype=np.int64)
+    for i in range(n_cp):
+        P = cp_int[i, 0]
+        order[fill[P]] = i
+        fill[P] += 1
+    for i in range(n_cp):
+        r = cp_int[order[i]]
+        coarse[i, 0] = r[0]
+        coarse[i, 1] = r[1]
+        coarse[i, 2] = r[2] - k_shift * r[3]
+        coarse[i, 3] = r[3]
+        coarse[i, 4] = r[4]
+    row = np.empty(5, dtype=np.int64)
+    for P in range(n_coarse):
+        for i in range(count[P] + 1, count[P + 1]):
+            row[:] = coarse[i]
+            oi = order[i]
+            j = i - 1
+            while j >= count[P] and _less(row, coarse[j]):
+                coarse[j + 1] = coarse[j]
+                order[j + 1] = order[j]
+                j -= 1
+            coarse[j + 1] = row
+            order[j + 1] = oi
     start = np.zeros(n_cp + 1, dtype=np.int64)
-    np.cumsum(length, out=start[1:])
-    # the fine pairs of the sorted coarse pairs, each block kept in (p, q) order
-    src = np.repeat(begin[order] - start[:-1], length) + np.arange(n_fp)
-    return PairList(coarse, start, np.ascontiguousarray(fp_p[:n_fp][src]),
-                    np.ascontiguousarray(fp_q0[:n_fp][src]),
-                    np.ascontiguousarray(fp_q1[:n_fp][src]))
+    for i in range(n_cp):
+        start[i + 1] = start[i] + length[order[i]]
+    run_p = np.empty(n_fp, dtype=np.int64)
+    run_q0 = np.empty(n_fp, dtype=np.int64)
+    run_q1 = np.empty(n_fp, dtype=np.int64)
+    for i in range(n_cp):
+        src = cp_int[order[i], 5]
+        for t in range(length[order[i]]):
+            run_p[start[i] + t] = fp_p[src + t]
+            run_q0[start[i] + t] = fp_q0[src + t]
+            run_q1[start[i] + t] = fp_q1[src + t]
+    return coarse, start, run_p, run_q0, run_q1
 
 
 class StericPairList:
