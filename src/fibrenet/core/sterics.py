@@ -189,11 +189,8 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
         s00 = 0.0
         s01 = 0.0
         s02 = 0.0
-        s10 = 0.0
         s11 = 0.0
         s12 = 0.0
-        s20 = 0.0
-        s21 = 0.0
         s22 = 0.0
         h00 = 0.0
         h01 = 0.0
@@ -265,14 +262,12 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
                     force_out[qf, 0] -= gx
                     force_out[qf, 1] -= gy
                     force_out[qf, 2] -= gz
+                    # r F^T = c_f r r^T is symmetric: six sums
                     s00 += rx * gx
                     s01 += rx * gy
                     s02 += rx * gz
-                    s10 += ry * gx
                     s11 += ry * gy
                     s12 += ry * gz
-                    s20 += rz * gx
-                    s21 += rz * gy
                     s22 += rz * gz
             force_out[pf, 0] += fx
             force_out[pf, 1] += fy
@@ -312,11 +307,11 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
             stress_out[gg, 0, 0] += h * s00
             stress_out[gg, 0, 1] += h * s01
             stress_out[gg, 0, 2] += h * s02
-            stress_out[gg, 1, 0] += h * s10
+            stress_out[gg, 1, 0] += h * s01
             stress_out[gg, 1, 1] += h * s11
             stress_out[gg, 1, 2] += h * s12
-            stress_out[gg, 2, 0] += h * s20
-            stress_out[gg, 2, 1] += h * s21
+            stress_out[gg, 2, 0] += h * s02
+            stress_out[gg, 2, 1] += h * s12
             stress_out[gg, 2, 2] += h * s22
     return energy, math.sqrt(min_d2), n_rec
 
