@@ -119,3 +119,26 @@ def test_skin_is_validated():
     X[0, :, 0] = disc.s_position
     with pytest.raises(TypeError, match="pair_list"):
         steric_forces(X, disc, 2.0, 0.0, A, 1.0, pair_list=0.5)
+
+
+def test_searches_drop_the_skin_while_it_does_not_pay():
+    """A fibre jumping by more than the skin at every call: skinned lists are
+    never reused, so once their mean reuses fall below MIN_MEAN_REUSES the next
+    NO_SKIN_SEARCHES searches go without skin, then the skin is tried again;
+    the numbers stay those of a fresh search throughout."""
+    net = _network()
+    X = net.positions.copy()
+    skin = 2 * A
+    plist = StericPairList(skin)
+    n = StericPairList.NO_SKIN_SEARCHES
+    skins = []
+    for k in range(n + 4):
+        X[3] += [0.0, 0.0, 1.5 * skin * (-1) ** k]
+        kept = steric_forces(X, net.discretisation, BOX, 0.0, A, 1.0, pair_list=plist,
+                             contacts=True)
+        fresh = steric_forces(X, net.discretisation, BOX, 0.0, A, 1.0, contacts=True)
+        _same(kept, fresh)
+        skins.append(plist.list_skin)
+    # the mean reuses go 2 -> 1 -> 0.5 < 0.8 after two never-reused lists
+    assert skins == [skin, skin] + [0.0] * n + [skin, 0.0]
+    assert plist.reuses == 0

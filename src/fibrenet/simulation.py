@@ -114,9 +114,10 @@ class Sterics:
     skin : float
         Reach of the steric pair list beyond the cut-off, in units of delta
         (`core.steric_pairs.StericPairList`): the pair search runs again only
-        when some point may have closed that gap since the last one.  The
-        forces do not depend on it (bitwise); only the cost does.  0 searches
-        at every step.
+        when some point may have closed that gap since the last one (and
+        searches go without skin for a while when a list with one was not
+        reused: large, fast strains).  The forces do not depend on it
+        (bitwise); only the cost does.  0 searches at every step.
     """
 
     eps0: float

@@ -29,6 +29,10 @@ for the pair's own height difference, below r_c).  The two points are on
 different fibres (a fibre meets its own image only if ``l + r_c >= L``; then
 twice the largest counts), so the list is valid while the two largest
 per-fibre maxima of |delta| plus ``|dg| r_c`` stay within s.
+
+When the motion per step exceeds any useful skin (gamma_0 = 1 at dt = 2e-3),
+`StericPairList` searches without one for a while, since a skinned list that
+is never reused only costs more.
 """
 
 from __future__ import annotations
@@ -417,11 +421,36 @@ class StericPairList:
         list at every call.  Larger skins are rebuilt less often but hold
         more pairs; see the module docstring for the validity test.
 
+    Notes
+    -----
+    A list with a skin costs more to search and to sum than one without, and
+    pays off only if it is reused.  At gamma_0 = 1 and dt = 2e-3 the fastest
+    fibres move non-affinely by about 2 a per step (BENCHMARKS.md 3g), and a
+    2-delta list was re-searched at most steps, making the steric work 12%
+    slower than a fresh search per step.  A skinned list costs about 1.5x a
+    fresh search to build and 0.3x to reuse, so it pays off when reused
+    about once.  When the running mean of reuses per skinned list (halved
+    weight each time, starting from `PRIOR_MEAN_REUSES`) drops below
+    `MIN_MEAN_REUSES`, the next
+    `NO_SKIN_SEARCHES` searches are made without skin, and then the skin is
+    tried again.  The numbers do not depend on this (they are bitwise those
+    of a fresh search); only the cost does.
+
     Attributes
     ----------
     builds, reuses : int
         How often the list was built, and reused without a search.
+    list_skin : float
+        The skin of the current list (0 while searches run without one).
     """
+
+    #: searches without a skin once skinned lists stop paying off
+    NO_SKIN_SEARCHES = 8
+    #: mean reuses per skinned list below which they do not pay off
+    MIN_MEAN_REUSES = 0.8
+    #: starting value of that mean: a start-up transient (a few lists never
+    #: reused, then long reuses at gamma_0 = 0.05) does not switch the skin off
+    PRIOR_MEAN_REUSES = 2.0
 
     def __init__(self, skin: float):
         skin = float(skin)
@@ -435,6 +464,10 @@ class StericPairList:
         self._Y_build = None
         self._g_build = 0.0
         self._buffers = None
+        self.list_skin = 0.0
+        self._uses = 0
+        self._no_skin_left = 0
+        self._mean_uses = self.PRIOR_MEAN_REUSES
 
     def buffers(self, n_fine, n_coarse):
         """Work arrays (fine points, coarse points, fine-point forces), kept
@@ -452,6 +485,10 @@ class StericPairList:
         self._key = None
         self._list = None
         self._Y_build = None
+        self.list_skin = 0.0
+        self._uses = 0
+        self._no_skin_left = 0
+        self._mean_uses = self.PRIOR_MEAN_REUSES
 
     def pairs(self, key, Yc, coarse_fibre, Yf, fine_start, box, strain, r_cut, d_max,
               max_cells, n_per_fibre, length):
@@ -464,7 +501,7 @@ class StericPairList:
         with every fine point its own coarse point).
         """
         g = float(strain)
-        if (self._list is not None and self.skin > 0 and key == self._key
+        if (self._list is not None and self.list_skin > 0 and key == self._key
                 and self._Y_build is not None and self._Y_build.shape == Yf.shape):
             dg = g - self._g_build
             # a point and an image of its own fibre are at least L - l apart
@@ -472,10 +509,22 @@ class StericPairList:
             # most l): only if that is within r_c can a fibre meet itself
             self_images = length + r_cut >= box
             closing = _nonaffine_closing(Yf, self._Y_build, dg, n_per_fibre, self_images)
-            if closing + abs(dg) * r_cut <= self.skin * (1.0 - 1e-9):
+            if closing + abs(dg) * r_cut <= self.list_skin * (1.0 - 1e-9):
                 self.reuses += 1
+                self._uses += 1
                 return self._list
-        r_list = (r_cut + self.skin) * (1.0 + 1e-12)
+        if self._list is not None and self.list_skin > 0:
+            # a skinned list pays off if reused about once on average (its
+            # search and sum cost about 1.5x and 0.3x a fresh search)
+            self._mean_uses = 0.5 * (self._mean_uses + self._uses)
+            if self._mean_uses < self.MIN_MEAN_REUSES:
+                self._no_skin_left = self.NO_SKIN_SEARCHES
+        if self._no_skin_left > 0:
+            self._no_skin_left -= 1
+            skin = 0.0
+        else:
+            skin = self.skin
+        r_list = (r_cut + skin) * (1.0 + 1e-12)
         coarse_cut = (r_list + 2.0 * d_max) * (1.0 + 1e-12)
         g_r = g - math.floor(g + 0.5)
         if box < coarse_cut * math.sqrt(1.0 + g_r * g_r):
@@ -483,7 +532,9 @@ class StericPairList:
         self._list = find_pairs(Yc, coarse_fibre, Yf, fine_start, box, g, r_list, coarse_cut,
                                 max_cells)
         self._key = key
-        if self.skin > 0:
+        self.list_skin = skin
+        self._uses = 0
+        if skin > 0:
             if self._Y_build is None or self._Y_build.shape != Yf.shape:
                 self._Y_build = np.empty_like(Yf)
             self._Y_build[:] = Yf
