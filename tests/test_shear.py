@@ -165,6 +165,37 @@ def test_interrupted_run_resumes_to_the_same_dataset(tmp_path, links, scheme):
     on_disk.close()
 
 
+def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
+    """With sterics the resumed run builds a new steric pair list at another
+    step than the uninterrupted one kept; its canonical order makes that
+    invisible (`core.steric_pairs`).  The steric stress must be non-zero and
+    the list must have been reused, so both paths are exercised."""
+    from fibrenet.core import steric_pairs
+
+    made = []
+    init = steric_pairs.StericPairList.__init__
+
+    def record(self, skin):
+        init(self, skin)
+        made.append(self)
+
+    monkeypatch.setattr(steric_pairs.StericPairList, "__init__", record)
+    net = random_network(20, box=1.0, n_tangent=8, seed=5, link_cutoff=0.2)
+    path = tmp_path / "net.nc"
+    net.save(path)
+    cfg = _cfg(cycles=0.03, link_scheme="implicit", time_scheme="bdf2", sterics=True,
+               steric_eps0=1.0)
+    full = run_shear(path, tmp_path / "full.nc", cfg)
+    steric = full.stress.sel(mechanism="steric").values
+    assert np.abs(steric).max() > 0
+    assert max(p.reuses for p in made) > 10
+    out = tmp_path / "part.nc"
+    assert run_shear(path, out, cfg, stop_after_steps=137) is None
+    resumed = run_shear(path, out, cfg)
+    for name in ("stress", "shear_stress", "final_positions"):
+        assert np.array_equal(full[name].values, resumed[name].values)
+
+
 @pytest.mark.parametrize("args, field", [
     (["--amplitude", "0"], "amplitude"), (["--amplitude", "0.1", "--dt", "-1"], "dt"),
     (["--amplitude", "0.1", "--direction", "w"], "direction"),
