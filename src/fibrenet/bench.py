@@ -16,8 +16,11 @@ from .simulation import Mobility, Simulation, straight_fibres
 
 
 def time_core_step(n_fibres: int, n_tangent: int, finite_part: bool = True,
-                   n_steps: int = 20, seed: int = 0) -> float:
-    """Mean wall time per fibre-step (microseconds) of the bare core step."""
+                   n_steps: int = 20, seed: int = 0, repeats: int = 5) -> float:
+    """Wall time per fibre-step (microseconds) of the bare core step: the
+    best of ``repeats`` blocks of ``n_steps`` steps.  The best block is the
+    code's speed; this VM has slow phases of a second or more (BENCHMARKS.md
+    section 1), which 3 short blocks did not always escape."""
     rng = np.random.default_rng(seed)
     X = straight_fibres(rng.uniform(0, 1.5, (n_fibres, 3)), rng.normal(size=(n_fibres, 3)),
                         n_tangent=n_tangent)
@@ -26,7 +29,7 @@ def time_core_step(n_fibres: int, n_tangent: int, finite_part: bool = True,
     for _ in range(3):  # compile and warm up
         sim.step()
     best = np.inf
-    for _ in range(3):
+    for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
         for _ in range(n_steps):
             sim.step()
@@ -47,7 +50,7 @@ def run(n_tangents=(8, 12, 16), n_fibres=(300, 3000), threads=(1, 2), finite_par
         for nf in n_fibres:
             for t in threads:
                 numba.set_num_threads(min(t, numba.config.NUMBA_NUM_THREADS))
-                us = time_core_step(nf, n, finite_part, n_steps=max(2, n_steps * 300 // nf))
+                us = time_core_step(nf, n, finite_part, n_steps=max(4, n_steps * 300 // nf))
                 rows.append(dict(n_tangent=n, n_fibres=nf, threads=numba.get_num_threads(),
                                  us_per_fibre_step=us))
                 print(f"{n:>4} {nf:>7} {numba.get_num_threads():>7} {us:>14.1f}", flush=True)
