@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .periodic import _wrap_coordinate
+from .periodic import _wrap_deforming
 
 __all__ = ["StericPairList"]
 
@@ -60,16 +60,7 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
     # points is zero, not the image between the wrapped cells.
     W = np.empty((n_pts, 3))
     M = np.empty((n_pts, 3), dtype=np.int64)
-    for P in range(n_pts):
-        u, m = _wrap_coordinate(Y[P, 0] - g * Y[P, 1], box)
-        W[P, 0] = u
-        M[P, 0] = m
-        v, m = _wrap_coordinate(Y[P, 1], box)
-        W[P, 1] = v
-        M[P, 1] = m
-        z, m = _wrap_coordinate(Y[P, 2], box)
-        W[P, 2] = z
-        M[P, 2] = m
+    _wrap_deforming(Y, box, g, W, M)
 
     # cell counts: widest grid whose cells are still >= the required width
     nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))
