@@ -249,3 +249,43 @@ def test_bdf2_converges_on_a_brownian_built_network(tmp_path):
 
     fine = run(1e-4)
     assert np.abs(run(2e-4) - fine).max() < 2e-3
+
+
+def test_rank_one_contact_update_equals_the_general_update():
+    """build_preconditioner: contacts given as w = sqrt(k) n (rank-one update)
+    give the same factor as their Hessians k n n^T through the general path."""
+    from fibrenet.core.coupled import build_preconditioner, link_ends_by_fibre
+
+    rng = np.random.default_rng(3)
+    nf, na, npairs, n_links = 5, 11, 9, 3
+    B = rng.standard_normal((nf, na, na))
+    A = np.einsum("fij,fkj->fik", B, B) + na * np.eye(na)
+    fibres = np.array([rng.choice(nf, 2, replace=False) for _ in range(npairs)])
+    J = rng.standard_normal((npairs, 2, 3, na))
+    hess = np.empty((npairs, 3, 3))
+    for l in range(n_links):
+        M = rng.standard_normal((3, 3))
+        hess[l] = M @ M.T
+    n = rng.standard_normal((npairs - n_links, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    k = rng.uniform(1.0, 1e4, npairs - n_links)
+    hess[n_links:] = k[:, None, None] * n[:, :, None] * n[:, None, :]
+    rank1 = np.sqrt(k)[:, None] * n
+    end_start, ends = link_ends_by_fibre(fibres, nf)
+    P_general = np.empty_like(A)
+    P_rank1 = np.empty_like(A)
+    assert build_preconditioner(A, hess, J, 2e-3, end_start, ends, P_general,
+                                np.zeros((0, 3)), npairs) == -1
+    assert build_preconditioner(A, hess, J, 2e-3, end_start, ends, P_rank1, rank1,
+                                n_links) == -1
+    L = np.tril(P_general)
+    np.testing.assert_allclose(np.tril(P_rank1), L, rtol=0, atol=1e-12 * np.abs(L).max())
+    # and the factor is the Cholesky factor of A + dt sum J^T h J
+    full = A.copy()
+    for l in range(npairs):
+        for e in range(2):
+            full[fibres[l, e]] += 2e-3 * J[l, e].T @ hess[l] @ J[l, e]
+    for f in range(nf):
+        ref = np.linalg.cholesky(full[f])
+        np.testing.assert_allclose(np.tril(P_rank1[f]), ref, rtol=0,
+                                   atol=1e-12 * np.abs(ref).max())
