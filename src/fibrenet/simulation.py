@@ -716,14 +716,12 @@ class Simulation:
         fn = np.linalg.norm(con.force, axis=1)
         n = con.force / np.where(fn > 0, fn, 1.0)[:, None]
         k_n = np.einsum("la,lab,lb->l", n, con.hess, n)
-        k_n = np.where(fn > 0, k_n, 0.0)
-        hess = np.ascontiguousarray(k_n[:, None, None] * n[:, :, None] * n[:, None, :])
-        # the same stiffness as one vector: the preconditioner's rank-one update
-        rank1 = np.ascontiguousarray(np.sqrt(np.maximum(k_n, 0.0))[:, None] * n)
+        hess = np.ascontiguousarray(np.where(fn > 0, k_n, 0.0)[:, None, None]
+                                    * n[:, :, None] * n[:, None, :])
         f_off = -np.einsum("lab,lb->la", hess, e)
         scatter_pair_forces(con.fibres, rows, f_off, forces)
         r = Xa_c[:, 0] - Xa_c[:, 1] - con.offset
-        return forces, {"fibres": con.fibres, "hess": hess, "rank1": rank1,
+        return forces, {"fibres": con.fibres, "hess": hess,
                         "rows": rows, "row_chi": np.ascontiguousarray(rows @ d.chi),
                         "r": np.ascontiguousarray(r), "f": f_off}
 
@@ -750,7 +748,6 @@ class Simulation:
                 pairs = None
                 fibres_all, hess_all, J_all = (self.links.fibres, self._hess, self._J)
                 end_start, ends = self._end_start, self._ends
-                rank1 = np.zeros((0, 3))
             else:
                 # links and contacts as one list of point pairs (links first)
                 nc = len(contact["fibres"])
@@ -764,9 +761,8 @@ class Simulation:
                 J_all = np.empty((nl + nc, 2, 3, self._A.shape[1]))
                 end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
                 pairs = (row_chi,)
-                rank1 = contact["rank1"]
             self._coupled_solve(t0, theta * h, fibres_all, hess_all, J_all, end_start, ends,
-                                pairs, rank1, nl)
+                                pairs)
             force_impl = np.zeros_like(self._zero_force)
             if nl:
                 dforce = np.empty((nl, 3))
@@ -852,22 +848,17 @@ class Simulation:
                       else "constrained solve failed (matrix not positive definite)")
             raise FibreBlowUp(self.step_count, t0, f, reason)
 
-    def _coupled_solve(self, t0, coupling_dt, fibres, hess, J, end_start, ends, pairs, rank1,
-                       n_links):
+    def _coupled_solve(self, t0, coupling_dt, fibres, hess, J, end_start, ends, pairs):
         """PCG on all fibres' alphas (see core.coupled) for the point pairs
         ``fibres`` (implicit links, then steric contacts) with Hessian blocks
         ``hess``; J receives the point Jacobians (from the links' sites, or
-        from ``pairs = (row_chi,)`` when there are contacts).  The pairs after
-        the first ``n_links`` are contacts with rank-one stiffness ``w w^T``,
-        ``w = rank1[l - n_links]`` (`coupled.build_preconditioner`)."""
+        from ``pairs = (row_chi,)`` when there are contacts)."""
         if pairs is None:
             lk = self.links
             site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J)
         else:
             point_jacobians(fibres, pairs[0], self._V, self.n_tangent, J)
-        n_general = len(hess) if pairs is None else n_links
-        bad = build_preconditioner(self._A, hess, J, coupling_dt, end_start, ends, self._P,
-                                   rank1, n_general)
+        bad = build_preconditioner(self._A, hess, J, coupling_dt, end_start, ends, self._P)
         if bad >= 0:
             raise FibreBlowUp(self.step_count, t0, bad, "preconditioner block not positive "
                                                         "definite")

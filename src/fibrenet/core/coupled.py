@@ -135,42 +135,27 @@ def link_ends_by_fibre(link_fibres, n_fibres):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
-def build_preconditioner(A, hess, J, dt, end_start, ends, P, rank1, n_general):
+def build_preconditioner(A, hess, J, dt, end_start, ends, P):
     """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
 
-    Parallel over fibres: fibre f adds the updates ``J^T (dt h J)`` of its
-    link ends (`link_ends_by_fibre`) in link order, so the result does not
-    depend on the thread count.  The update goes into the upper triangle,
-    whose rows are contiguous (the inner loop vectorises), then is mirrored
-    into the lower triangle the Cholesky reads.  ``J`` holds the site
-    Jacobians of `site_jacobians`.  Pairs ``l >= n_general`` (the steric
-    contacts, whose stiffness ``k n n^T`` has rank one) give ``rank1[l -
-    n_general] = sqrt(k) n`` and add the rank-one ``dt (J^T w)(J^T w)^T``:
-    a third of the work of the general rank-3 update.
+    Parallel over fibres: fibre f adds the rank-3 updates ``J^T (dt h J)`` of
+    its link ends (`link_ends_by_fibre`) in link order, so the result does
+    not depend on the thread count.  The update goes into the upper
+    triangle, whose rows are contiguous (the inner loop vectorises), then is
+    mirrored into the lower triangle the Cholesky reads.  ``J`` holds the
+    site Jacobians of `site_jacobians`.
 
     Returns the index of a fibre whose block is not positive definite, or -1.
     """
     nf, na, _ = A.shape
     ok = np.ones(nf, dtype=np.bool_)
-    sqrt_dt = np.sqrt(dt)
     for f in prange(nf):
         Pf = P[f]
         Pf[:, :] = A[f]
         HJ = np.empty((3, na))
-        u = np.empty(na)
         for k in range(end_start[f], end_start[f + 1]):
             l = ends[k] // 2
             Jrow = J[l, ends[k] % 2]
-            if l >= n_general:
-                w = rank1[l - n_general]
-                for c in range(na):
-                    u[c] = sqrt_dt * (w[0] * Jrow[0, c] + w[1] * Jrow[1, c]
-                                      + w[2] * Jrow[2, c])
-                for c in range(na):
-                    uc = u[c]
-                    for c2 in range(c, na):
-                        Pf[c, c2] += uc * u[c2]
-                continue
             for a in range(3):
                 for c in range(na):
                     HJ[a, c] = dt * (hess[l, a, 0] * Jrow[0, c] + hess[l, a, 1] * Jrow[1, c]
