@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .periodic import _wrap_deforming
+from .periodic import _wrap_deforming, reduce_strain
 
 __all__ = ["StericPairList"]
 
@@ -299,11 +299,6 @@ class PairList:
         self.fine_q0 = fine_q0
         self.fine_q1 = fine_q1
 
-    @property
-    def n_pairs(self):
-        """Number of fine point pairs listed."""
-        return int((self.fine_q1 - self.fine_q0).sum())
-
     def __len__(self):
         return self.coarse.shape[0]
 
@@ -317,7 +312,7 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
     strain.  See `_build_pairs` for the rest.
     """
     g = float(strain)
-    g_r = g - math.floor(g + 0.5)
+    g_r = reduce_strain(g)
     k = int(round(g - g_r))
     cap_c = max(1024, 4 * Yc.shape[0])
     cap_f = max(4096, 4 * Yf.shape[0])
@@ -517,7 +512,7 @@ class StericPairList:
             skin = self.skin
         r_list = (r_cut + skin) * (1.0 + 1e-12)
         coarse_cut = (r_list + 2.0 * d_max) * (1.0 + 1e-12)
-        g_r = g - math.floor(g + 0.5)
+        g_r = reduce_strain(g)
         if box < coarse_cut * math.sqrt(1.0 + g_r * g_r):
             return None
         self._list = find_pairs(Yc, coarse_fibre, Yf, fine_start, box, g, r_list, coarse_cut,
