@@ -90,7 +90,16 @@ def test_bending_energy_of_circular_arc():
     tau = np.stack([np.cos(th), np.sin(th), 0 * th], axis=1)
     X = d.chi @ np.vstack([tau, np.zeros((1, 3))])
     energy = 0.5 * np.einsum("ja,jk,ka->", X, d.bending, X)
-    assert abs(energy - 0.5 * kappa ** 2) < 1e-10
+    # Discretisation error: the tangent is entire, so at N = 16 the
+    # interpolation error is below 1e-14.  Round-off dominates: the quadratic
+    # form of the ill-conditioned D2^T W D2 (entries up to 4e6) over 2(N+1)
+    # terms errs by at most gamma_{2n} |X|^T |B| |X| / 2 (Higham, Accuracy and
+    # Stability, 3.1), about 4.5e-8 here; measured 2e-10 on AMD, 1e-11 on Intel.
+    n = X.shape[0]
+    bound = 2 * n * np.finfo(float).eps * 0.5 * np.einsum(
+        "ja,jk,ka->", np.abs(X), np.abs(d.bending), np.abs(X))
+    assert abs(energy - 0.5 * kappa ** 2) < bound
+    assert bound < 1e-7           # the test still resolves the energy to 5e-8 relative
 
 
 def test_interpolation_matrix_hits_nodes_exactly():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fibrenet.cli import main
-from fibrenet.generate import GenerateConfig, generate_network, history_path
+from fibrenet.generate import GenerateConfig, generate_network, read_history
 from fibrenet.network import Network
 
 
@@ -51,8 +51,11 @@ def test_short_run_writes_network_and_history(tmp_path):
     net, hist = generate_network(cfg, seed=2, out=out)
     back = Network.load(out)
     assert back.n_fibres == 12 and back.attrs["seed"] == 2
-    assert os.path.exists(history_path(out))
     assert len(hist.time) == 3
+    # the history lives in the network file itself (one atomic write)
+    assert os.listdir(tmp_path) == ["net.nc"]
+    back_hist = read_history(out)
+    np.testing.assert_array_equal(back_hist["double"].values, hist["double"].values)
 
 
 def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_path):

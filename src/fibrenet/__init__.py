@@ -11,6 +11,20 @@ Quick start::
 
 __version__ = "0.1.0"
 
+import os as _os
+
+if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.environ)):
+    # An explicit numba threading layer: GNU OpenMP, else numba's own
+    # workqueue, never TBB.  With TBB installed (Debian's libtbb12, common on
+    # clusters) numba's default picks it, and processes were seen to hang at
+    # interpreter exit in tbb::finalize.  OpenMP is what numba picks when TBB
+    # is absent, so this keeps the code paths every measurement in docs/ was
+    # made on.  The layer does not change any result: every parallel kernel
+    # writes disjoint per-fibre outputs in a fixed order.
+    import numba as _numba
+
+    _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+
 from .flow import NoFlow, OscillatoryShear, SteadyShear  # noqa: E402
 from .simulation import FibreBlowUp, Mobility, Simulation, Sterics, straight_fibres  # noqa: E402
 

@@ -120,7 +120,7 @@ def wlc_mean_square_end_to_end(length, persistence_length):
 
 
 # ------------------------------------------------------------------- kernels
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _projected_brownian_force(LG, xi, W, chi, chi_inv, tau, scale, status, out):
     """Per fibre: ``out = chi^-T P chi^T (scale W L^-T xi)`` (see module docstring)."""
     nf = tau.shape[0]
@@ -160,7 +160,7 @@ def _projected_brownian_force(LG, xi, W, chi, chi_inv, tau, scale, status, out):
                 out[f, j, a] = acc
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _generalised_rhs(F, chi, V, status, rhs):
     """``rhs += K^T F`` with ``K[:, c] = chi[:, k_c] ⊗ v_c``."""
     nf = F.shape[0]
@@ -179,7 +179,7 @@ def _generalised_rhs(F, chi, V, status, rhs):
             rhs[f, c] += acc
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _rotate(tau_base, xmp_base, tau_frame, alpha, V, h, status, tau_out, xmp_out):
     """Rotate ``tau_base`` by ``Omega_k = tau_frame_k x (alpha . v)_k`` over h.
 
@@ -205,7 +205,7 @@ def _rotate(tau_base, xmp_base, tau_frame, alpha, V, h, status, tau_out, xmp_out
             xmp_out[f, a] = xmp_base[f, a] + h * alpha[f, 2 * n_tan + a]
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _tangent_local_solve(tau, ei, f_ext, xi, xi_bend, chi, B, B_sqrt, res_tan, res_mp,
                          kT, dt, modified, status, alpha_out, V_out):
     """The velocities of one (modified) backward-Euler Brownian step, tangent-local mobility.
@@ -503,7 +503,7 @@ class BrownianFibres:
         return out
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _direction_force(w, V, chi_inv, status, out):
     """Nodal force F with ``chi^T F = t``, ``t_k = sum_d w_{2k+d} v_{2k+d}``, t_mp = w_mp."""
     nf = w.shape[0]
@@ -524,7 +524,7 @@ def _direction_force(w, V, chi_inv, status, out):
                 out[f, j, a] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _ambient_velocity(alpha, V):
     """``K_x alpha`` as (nf, N + 1, 3): tangent velocities, then the midpoint's."""
     nf, na = alpha.shape
@@ -539,7 +539,7 @@ def _ambient_velocity(alpha, V):
     return u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _frame_components(u, V, out):
     """``K_x^T u``: components of an ambient (tau, X_mp) vector in the frame V."""
     nf, na = out.shape
@@ -550,7 +550,7 @@ def _frame_components(u, V, out):
             out[f, c] = u[f, k, 0] * V[f, c, 0] + u[f, k, 1] * V[f, c, 1] + u[f, k, 2] * V[f, c, 2]
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _add_mobility_times(A, x, bending_tau, V, dt_implicit, ei, rhs):
     """``rhs += (A - dt EI B_v) x``: the resistance K^T N^-1 K (without bending) times x."""
     nf, na = x.shape
@@ -624,7 +624,7 @@ def equilibrium_fibres(n_fibres, *, kT, bending_stiffness, n_tangent, dt, t_equi
 
 
 # ------------------------------------------------- discrete reference (Monte Carlo)
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _metropolis(tau, B, beta_ei, n_sweeps, n_burn, step, seed, corr_out, r2_out, chi_end):
     """Single-tangent Metropolis on (S^2)^N for ``exp(-beta EI tau^T B tau / 2)``.
 

@@ -1,10 +1,30 @@
-"""The ``fibrenet`` command line (also ``python -m fibrenet``)."""
+"""The ``fibrenet`` command line (also ``python -m fibrenet``).
+
+Every failure is one line on stderr (``fibrenet <command>: <kind>: <what>``)
+and an exit status that tells its kind (see `EXIT_CODES`); ``--verbose``
+adds the traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import sys
+
+from . import __version__
+
+#: exit status of each kind of failure (also in ``fibrenet --help``)
+EXIT_CODES = {
+    0: "success",
+    1: "internal error (a bug: please report it with the output of --verbose)",
+    2: "bad input: arguments, configuration or input files (nothing was written)",
+    3: "numerical failure: a step diverged or a solve failed (the state before it is "
+       "kept in the checkpoint)",
+    4: "output error: a file could not be written (disk full, permissions); "
+       "existing files are intact",
+    130: "interrupted by SIGINT (checkpoint written; rerun to continue)",
+    143: "terminated by SIGTERM (checkpoint written; rerun to continue)",
+}
 
 
 def _bench(args) -> int:
@@ -30,13 +50,17 @@ def _shear(args) -> int:
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
-              labels={"variant": args.variant} if args.variant else None)
+              labels={"variant": args.variant} if args.variant else None,
+              force_resume=args.force_resume)
     return 0
 
 
 def _random_network(args) -> int:
+    from .io import prepare_output
     from .network import random_network
     from .provenance import provenance
+
+    prepare_output(args.out)
 
     net = random_network(args.n_fibres, box=args.box, n_tangent=args.n_tangent,
                          n_uniform=args.n_uniform, radius=args.radius,
@@ -50,9 +74,9 @@ def _random_network(args) -> int:
 
 def _collect(args) -> int:
     from .collect import collect_runs
-    from .io import atomic_write_dataset, check_out_folder
+    from .io import atomic_write_dataset, prepare_output
 
-    check_out_folder(args.out)
+    prepare_output(args.out, inputs=[("run", r) for r in args.runs])
     atomic_write_dataset(collect_runs(args.runs), args.out)
     return 0
 
@@ -61,11 +85,11 @@ def _analyse(args) -> int:
     import xarray as xr
 
     from .collect import analyse_collection, metrics_table
-    from .io import atomic_write_dataset, check_out_folder
+    from .io import atomic_write_dataset, prepare_output
 
-    check_out_folder(args.out)
+    prepare_output(args.out, inputs=[("runs", args.runs)])
     if args.csv:
-        check_out_folder(args.csv, "csv")
+        prepare_output(args.csv, "csv", inputs=[("runs", args.runs), ("out", args.out)])
     with xr.open_dataset(args.runs) as runs:
         analysis = analyse_collection(runs.load(), n_cycles=args.cycles)
     atomic_write_dataset(analysis, args.out)
@@ -79,7 +103,9 @@ def _analyse(args) -> int:
 
 def _figure(args) -> int:
     from .figures import make_figure
+    from .io import prepare_output
 
+    prepare_output(args.out, inputs=[("runs", args.runs), ("analysis", args.analysis)])
     make_figure(args.name, args.runs, args.analysis, args.out)
     return 0
 
@@ -107,13 +133,49 @@ def _generate(args) -> int:
         initial_clearance=args.initial_clearance)
     generate_network(cfg, args.seed, out=args.out,
                      provenance_attrs=provenance(config=vars(args) | {"func": None},
-                                                 seed=args.seed))
+                                                 seed=args.seed),
+                     checkpoint_path=args.checkpoint,
+                     checkpoint_interval=args.checkpoint_interval,
+                     stop_after_steps=args.stop_after_steps, force_resume=args.force_resume)
     return 0
 
 
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown in every --help (except flags and options whose help
+    states their default); epilogs kept as written."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False) or isinstance(action, argparse._StoreTrueAction):
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _exit_code_text() -> str:
+    return "exit status:\n" + "\n".join(f"  {k:>3}  {v}" for k, v in EXIT_CODES.items())
+
+
+_UNITS = ("Units: fibre length l = 1, shear period 1/f = 1, viscosity mu = 1 (lengths in l, "
+          "times in 1/f, EI and energies in mu f l^3, K_c in mu f l, stress in mu f).")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fibrenet", description=__doc__)
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    parser = argparse.ArgumentParser(
+        prog="fibrenet", formatter_class=_Formatter,
+        description="Cross-linked semiflexible fibre networks in viscous oscillatory shear. "
+                    + _UNITS, epilog=_exit_code_text())
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="debug logging, and tracebacks with errors")
+    parser.add_argument("--version", action="version", version=f"fibrenet {__version__}")
+
+    class _Sub(argparse._SubParsersAction):
+        def add_parser(self, name, **kwargs):
+            kwargs.setdefault("formatter_class", _Formatter)
+            kwargs.setdefault("epilog", _exit_code_text())
+            if "help" in kwargs:
+                kwargs.setdefault("description", kwargs["help"] + ". " + _UNITS)
+            return super().add_parser(name, **kwargs)
+
+    parser.register("action", "parsers", _Sub)
     sub = parser.add_subparsers(dest="command", required=True)
 
     b = sub.add_parser("bench", help="time the core fibre step (us per fibre-step)")
@@ -128,26 +190,33 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("network", help="network netCDF file (docs/formats.md)")
     s.add_argument("--out", required=True, help="output netCDF (written atomically)")
     s.add_argument("--ei", type=float, nargs="+", default=[6.557],
-                   help="bending stiffness EI per subnetwork label (one value: all)")
+                   help="bending stiffness EI per subnetwork label, mu f l^3 (one value: all; "
+                        "else exactly one per subnetwork)")
     s.add_argument("--amplitude", type=float, required=True, help="strain amplitude gamma_0")
-    s.add_argument("--direction", default="x", help="flow direction x, y or z")
-    s.add_argument("--frequency", type=float, default=1.0)
-    s.add_argument("--cycles", type=float, default=20.0)
-    s.add_argument("--dt", type=float, default=1e-4)
-    s.add_argument("--samples-per-cycle", type=int, default=100)
-    s.add_argument("--crosslink-stiffness", type=float, default=800.0)
+    s.add_argument("--direction", choices=["x", "y", "z"], default="x",
+                   help="flow direction (gradient: the next axis cyclically)")
+    s.add_argument("--frequency", type=float, default=1.0, help="shear frequency f")
+    s.add_argument("--cycles", type=float, default=20.0, help="number of shear cycles")
+    s.add_argument("--dt", type=float, default=1e-4,
+                   help="time step, 1/f (must divide 1/(frequency*samples-per-cycle))")
+    s.add_argument("--samples-per-cycle", type=int, default=100, help="stress samples per cycle")
+    s.add_argument("--crosslink-stiffness", type=float, default=800.0,
+                   help="cross-linker spring constant K_c, mu f l")
     s.add_argument("--mobility", choices=["sbt", "local"], default="sbt",
                    help="sbt: local drag + finite part; local: local drag only")
-    s.add_argument("--delta", type=float, default=0.1, help="end regularisation of c(s)")
+    s.add_argument("--delta", type=float, default=0.1,
+                   help="end regularisation of c(s), fraction of the fibre length")
     s.add_argument("--sterics", action=argparse.BooleanOptionalAction, default=False,
-                   help="steric repulsion (off by default: eps0 not yet calibrated, see BENCHMARKS.md)")
-    s.add_argument("--steric-eps0", type=float, default=1.0)
-    s.add_argument("--steric-delta", type=float, default=None)
+                   help="steric repulsion between fibres")
+    s.add_argument("--steric-eps0", type=float, default=1.0,
+                   help="steric strength eps0, mu f l^3 (the workflow uses 10)")
+    s.add_argument("--steric-delta", type=float, default=None,
+                   help="steric kernel width, l (default: the fibre radius)")
     s.add_argument("--steric-scheme", choices=["implicit", "explicit"], default="implicit",
                    help="implicit: steric contacts linearised in the coupled solve")
     s.add_argument("--relax-time", type=float, default=0.0,
-                   help="time at zero strain before shearing (removes construction "
-                        "overlaps and residual stress; 0: none)")
+                   help="time at zero strain before shearing, 1/f (relaxes construction "
+                        "overlaps; 0: none)")
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],
@@ -165,7 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="implicitness of crank_nicolson, in [0.5, 1) (0.6 damps stiff modes)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
-                   help="wall seconds between checkpoints")
+                   help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "
+                        "on a numerical failure; inf: only then)")
+    s.add_argument("--force-resume", action="store_true",
+                   help="resume a checkpoint written by other fibrenet code (recorded in the "
+                        "output)")
     s.add_argument("--variant", default=None,
                    help="label stored in the output (used by fibrenet collect)")
     s.add_argument("--stop-after-steps", type=int, default=None, help=argparse.SUPPRESS)
@@ -191,7 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     fg.set_defaults(func=_figure)
 
     r = sub.add_parser("random-network", help="straight random fibres with nearby links "
-                                              "(test bed until Brownian construction)")
+                                              "(a quick test bed; the paper's networks come "
+                                              "from fibrenet generate)")
     r.add_argument("--n-fibres", type=int, required=True)
     r.add_argument("--box", type=float, default=1.5)
     r.add_argument("--n-tangent", type=int, default=12)
@@ -204,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True)
     r.set_defaults(func=_random_network)
     g = sub.add_parser("generate", help="Brownian construction of a cross-linked network "
-                                        "(history written beside OUT)")
+                                        "(its history in the same file, group 'history')")
     g.add_argument("--seed", type=int, required=True)
     g.add_argument("--n-fibres", type=int, default=300)
     g.add_argument("--box", type=float, default=1.5)
@@ -245,8 +319,37 @@ def build_parser() -> argparse.ArgumentParser:
                         "(0: plain uniform placement)")
     g.add_argument("--unvalidated-brownian", action="store_true",
                    help="allow --brownian-mobility slender_body (measured biased)")
+    g.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt)")
+    g.add_argument("--checkpoint-interval", type=float, default=300.0,
+                   help="wall seconds between checkpoints (also written on SIGTERM/SIGINT)")
+    g.add_argument("--force-resume", action="store_true",
+                   help="resume a checkpoint written by other fibrenet code")
+    g.add_argument("--stop-after-steps", type=int, default=None, help=argparse.SUPPRESS)
     g.set_defaults(func=_generate)
     return parser
+
+
+def _classify(exc: BaseException) -> tuple[int, str]:
+    """Exit status and kind of an exception raised by a command."""
+    from .interrupts import Interrupted
+    from .io import OutputError
+
+    if isinstance(exc, Interrupted):
+        return exc.exit_code, "interrupted"
+    if isinstance(exc, KeyboardInterrupt):
+        return 130, "interrupted"
+    if isinstance(exc, OutputError):
+        return 4, "output error"
+    if isinstance(exc, FloatingPointError):          # FibreBlowUp and construction checks
+        return 3, "numerical failure"
+    if isinstance(exc, MemoryError):
+        return 2, "bad input (out of memory)"
+    if isinstance(exc, (ValueError, FileNotFoundError, IsADirectoryError,
+                        NotADirectoryError, PermissionError)):
+        return 2, "error"
+    if isinstance(exc, OSError):
+        return 4, "I/O error"
+    return 1, "internal error"
 
 
 def main(argv=None) -> int:
@@ -256,10 +359,17 @@ def main(argv=None) -> int:
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         return args.func(args)
-    except (ValueError, FileNotFoundError, OSError) as exc:
-        # bad input: one line naming the field, exit status 2
-        print(f"fibrenet {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (Exception, KeyboardInterrupt) as exc:
+        code, kind = _classify(exc)
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        if code == 1:
+            text = f"{type(exc).__name__}: {text} (rerun with --verbose for the traceback)"
+        if args.verbose:
+            import traceback
+
+            traceback.print_exc()
+        print(f"fibrenet {args.command}: {kind}: {text}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":

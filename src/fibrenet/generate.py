@@ -40,17 +40,22 @@ At a sample time t >= ``t_min``, take the samples in the window
 Otherwise the run stops at ``t_max`` with a warning (logged and recorded in
 the file: ``steady = 0``).
 
-Output: the network (:meth:`Network.save`, atomic) with provenance and the
-summary in its attributes; the history as a separate netCDF file
-``<out stem>.history.nc`` beside it (also written atomically).
+Output: one netCDF file, written atomically: the network (:meth:`Network.save`)
+with provenance and the summary in its attributes, and the history in its
+group ``history`` (:func:`read_history`).  Long constructions checkpoint
+(every ``checkpoint_interval`` wall seconds and on SIGTERM/SIGINT) and resume
+bitwise.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
 import numbers
 import os
+import pickle
 import time as _time
 from dataclasses import asdict, dataclass
 
@@ -65,11 +70,14 @@ from .kinetics import LinkerKinetics, OneLinkPerPairKinetics, OneLinkPerSiteKine
 #: linker site models (see fibrenet.kinetics)
 SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
                "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics}
+from .interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
+from .io import atomic_path, prepare_output
 from .network import Network
 from .percolation import percolation
+from .provenance import code_version
 from .simulation import Mobility, straight_fibres
 
-__all__ = ["GenerateConfig", "generate_network", "history_path", "clear_placement",
+__all__ = ["GenerateConfig", "generate_network", "read_history", "clear_placement",
            "segment_distances"]
 
 log = logging.getLogger(__name__)
@@ -168,33 +176,66 @@ class GenerateConfig:
                              f"be below box/2")
 
 
-def history_path(out) -> str:
-    """``network.nc`` -> ``network.history.nc`` (same folder)."""
-    root, ext = os.path.splitext(os.fspath(out))
-    return root + ".history" + (ext or ".nc")
+#: netCDF group of the network file that holds the construction history
+HISTORY_GROUP = "history"
+#: first bytes of a construction checkpoint (a pickle follows)
+CHECKPOINT_MAGIC = b"fibrenet-generate-checkpoint 1\n"
 
 
-def _check_out(path, name="out"):
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise FileNotFoundError(f"{name}: folder {folder!r} of {path!r} does not exist")
-    return path
+def read_history(path):
+    """The construction history stored in a generated network file (group
+    ``history``), as an xarray.Dataset."""
+    import xarray as xr
+
+    with xr.open_dataset(path, group=HISTORY_GROUP, engine="netcdf4") as ds:
+        return ds.load()
 
 
-def _atomic_netcdf(ds, path):
-    import secrets
+def _run_id(cfg, seed) -> str:
+    blob = json.dumps({"config": asdict(cfg), "seed": int(seed)}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-    folder = os.path.dirname(os.path.abspath(path))
-    tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}."
-                               f"{secrets.token_hex(4)}.tmp")
-    try:
-        ds.to_netcdf(tmp, mode="w", format="NETCDF4", engine="netcdf4")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+def _save_checkpoint(path, run_id, state) -> None:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(CHECKPOINT_MAGIC)
+            pickle.dump({"run_id": run_id, **code_version(), "state": state}, fh,
+                        protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _load_checkpoint(path, run_id, force_resume):
+    """The saved loop state if ``path`` is this construction's checkpoint, else None.
+
+    A file that does not start with `CHECKPOINT_MAGIC` is refused and left
+    alone; a checkpoint of other fibrenet code is refused unless
+    ``force_resume``.  The payload is a pickle: load only checkpoints this
+    program wrote.
+    """
+    with open(path, "rb") as fh:
+        head = fh.read(len(CHECKPOINT_MAGIC))
+        if head != CHECKPOINT_MAGIC:
+            raise ValueError(f"checkpoint: {str(path)!r} exists but is not a fibrenet "
+                             f"generate checkpoint; refusing to overwrite it: move it away or "
+                             f"name another --checkpoint")
+        try:
+            data = pickle.load(fh)
+        except Exception as exc:
+            raise ValueError(f"checkpoint: {str(path)!r} is damaged ({type(exc).__name__}: "
+                             f"{exc}); delete it to start again") from None
+    if data.get("run_id") != run_id:
+        log.warning("checkpoint %s belongs to another construction; it will be replaced", path)
+        return None
+    here = code_version()
+    if data.get("source_hash") != here["source_hash"]:
+        msg = (f"checkpoint {str(path)!r} was written by other fibrenet code (revision "
+               f"{data.get('git_revision')}, sources {data.get('source_hash')}; running "
+               f"{here['git_revision']}, {here['source_hash']})")
+        if not force_resume:
+            raise ValueError(f"checkpoint: {msg}; delete it to start again, or pass "
+                             f"--force-resume")
+        log.warning("%s; resuming anyway (force_resume)", msg)
+    return data["state"]
 
 
 def _steady(times, doubles, ree, cfg):
@@ -276,7 +317,9 @@ def clear_placement(n_fibres, box, length, clearance, rng, max_tries=10000):
 
 
 def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: float = 30.0,
-                     provenance_attrs: dict | None = None):
+                     provenance_attrs: dict | None = None, checkpoint_path=None,
+                     checkpoint_interval: float = 300.0, stop_after_steps: int | None = None,
+                     force_resume: bool = False):
     """Build a network by Brownian dynamics with dynamic cross-linking.
 
     Parameters
@@ -286,24 +329,50 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         One seed for everything (initial fibres, noise, kinetics), split with
         ``numpy.random.SeedSequence``.
     out : path, optional
-        Write the network here and its history beside it
-        (:func:`history_path`).  The folder must exist (checked first:
-        nothing is computed or written otherwise).
+        Write the network here, with its history in the same file (netCDF
+        group ``history``, :func:`read_history`): one atomic write, so a
+        network never appears without its history.  The folder must exist
+        (checked first: nothing is computed or written otherwise).
     provenance_attrs : dict, optional
         Extra attributes for the network file.
+    checkpoint_path : path, optional
+        Checkpoint file (default ``out + ".ckpt"``; none without ``out``),
+        written every ``checkpoint_interval`` wall seconds, on SIGTERM/SIGINT
+        and at ``stop_after_steps``; a rerun resumes from it bitwise and it is
+        removed once the network is written.
+    stop_after_steps : int, optional
+        Stop after this many steps with a checkpoint (returns None).
+    force_resume : bool
+        Resume a checkpoint of other fibrenet code.
 
     Returns
     -------
-    (Network, xarray.Dataset)
-        The network (links permanent, rest length ``ell``) and the history.
+    (Network, xarray.Dataset) or None
+        The network (links permanent, rest length ``ell``) and the history;
+        None if stopped by ``stop_after_steps``.
     """
     import xarray as xr
 
     cfg.validate()
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if not (isinstance(checkpoint_interval, (int, float)) and checkpoint_interval > 0
+            and not math.isnan(checkpoint_interval)):
+        raise ValueError(f"checkpoint_interval must be a positive number of seconds (inf: "
+                         f"none), got {checkpoint_interval!r}")
+    ckpt = None
     if out is not None:
-        out = _check_out(out)
+        try:
+            out = os.fspath(prepare_output(out, "out"))
+        except ValueError as exc:
+            raise FileNotFoundError(str(exc)) from None
+        ckpt = os.fspath(checkpoint_path) if checkpoint_path else out + ".ckpt"
+        prepare_output(ckpt, "checkpoint", inputs=[("out", out)])
+    elif checkpoint_path is not None:
+        ckpt = os.fspath(prepare_output(checkpoint_path, "checkpoint"))
+    run_id = _run_id(cfg, seed)
+    saved = (_load_checkpoint(ckpt, run_id, force_resume)
+             if ckpt is not None and os.path.exists(ckpt) else None)
     ss = np.random.SeedSequence(int(seed))
     s_init, s_noise, s_kin = ss.spawn(3)
     rng = np.random.default_rng(s_init)
@@ -339,53 +408,83 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                             "wraps_x", "wraps_y", "wraps_z", "spanning_cluster_size",
                             "min_distance")}
     steady = False
-    wall0 = last = _time.perf_counter()
     step = 0
-    while step < n_max:
-        Xn = bf.positions
-        forces = None
-        if len(links[0]):
-            forces = np.zeros_like(Xn)
-            _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
-                         cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
-        if cfg.steric_eps0 > 0.0:
-            st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
-                               energy=False)
-            forces = st.forces if forces is None else forces + st.forces
-            closest = min(closest, st.min_distance)
-        bf.step(forces)
-        step += 1
-        Xn = bf.positions
-        if step % cfg.rebuild_every == 0:
-            kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
-        else:
-            kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
-        kin.advance(cfg.dt)
+    if saved is not None:
+        bf, kin, hist = saved["bf"], saved["kin"], saved["hist"]
+        step, closest, closest_all = saved["step"], saved["closest"], saved["closest_all"]
         links = kin.links()
-        if len(links[0]):
-            _check_link_lengths(Xn, Ru, links, L, step)
-        if step % sample_every == 0 or step == n_max:
-            c = kin.counts()
-            ree = np.linalg.norm(Xn[:, -1] - Xn[:, 0], axis=1).mean()
-            p = percolation(nf, links[0], links[2])
-            for k, v in (("time", bf.time), ("empty_sites", c["empty_sites"]),
-                         ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
-                         ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]),
-                         ("wraps_z", p.wraps[2]),
-                         ("spanning_cluster_size", p.spanning_cluster_size),
-                         ("min_distance", closest)):
-                hist[k].append(v)
-            closest_all = min(closest_all, closest)
-            closest = np.inf
-            if bool(np.all(p.wraps)) and _steady(np.array(hist["time"]), hist["double"],
-                                                 hist["end_to_end"], cfg):
-                steady = True
-                break
-        now = _time.perf_counter()
-        if now - last > progress_every:
-            last = now
-            log.info("t=%.4f  links=%d  %.1f steps/s", bf.time, len(links[0]),
-                     step / (now - wall0))
+        log.info("resumed from %s at step %d (t = %.4f)", ckpt, step, bf.time)
+
+    def save_checkpoint():
+        if ckpt is not None:
+            _save_checkpoint(ckpt, run_id, {"bf": bf, "kin": kin, "hist": hist, "step": step,
+                                            "closest": closest, "closest_all": closest_all})
+
+    wall0 = last = last_ckpt = _time.perf_counter()
+    step0 = step
+    log.info("construction %s: %d fibres, up to %d steps (dt = %g), from step %d", run_id, nf,
+             n_max, cfg.dt, step)
+    with catch_interrupts():
+        while step < n_max:
+            signum = interrupt_requested()
+            if signum:
+                save_checkpoint()
+                raise Interrupted(signum, f"{signal_name(signum)} at construction step {step}: "
+                                          f"checkpoint written to {ckpt!r}; rerun the same "
+                                          f"command to continue" if ckpt else
+                                          f"{signal_name(signum)} at construction step {step}")
+            if stop_after_steps is not None and step >= stop_after_steps:
+                save_checkpoint()
+                log.info("stopped after %d steps; checkpoint %s", step, ckpt)
+                return None
+            now = _time.perf_counter()
+            if now - last_ckpt > checkpoint_interval:
+                last_ckpt = now
+                save_checkpoint()
+            Xn = bf.positions
+            forces = None
+            if len(links[0]):
+                forces = np.zeros_like(Xn)
+                _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
+                             cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
+            if cfg.steric_eps0 > 0.0:
+                st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
+                                   energy=False)
+                forces = st.forces if forces is None else forces + st.forces
+                closest = min(closest, st.min_distance)
+            bf.step(forces)
+            step += 1
+            Xn = bf.positions
+            if step % cfg.rebuild_every == 0:
+                kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
+            else:
+                kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
+            kin.advance(cfg.dt)
+            links = kin.links()
+            if len(links[0]):
+                _check_link_lengths(Xn, Ru, links, L, step, bf.time)
+            if step % sample_every == 0 or step == n_max:
+                c = kin.counts()
+                ree = np.linalg.norm(Xn[:, -1] - Xn[:, 0], axis=1).mean()
+                p = percolation(nf, links[0], links[2])
+                for k, v in (("time", bf.time), ("empty_sites", c["empty_sites"]),
+                             ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
+                             ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]),
+                             ("wraps_z", p.wraps[2]),
+                             ("spanning_cluster_size", p.spanning_cluster_size),
+                             ("min_distance", closest)):
+                    hist[k].append(v)
+                closest_all = min(closest_all, closest)
+                closest = np.inf
+                if bool(np.all(p.wraps)) and _steady(np.array(hist["time"]), hist["double"],
+                                                     hist["end_to_end"], cfg):
+                    steady = True
+                    break
+            now = _time.perf_counter()
+            if now - last > progress_every:
+                last = now
+                log.info("t=%.4f  links=%d  %.1f steps/s", bf.time, len(links[0]),
+                         (step - step0) / (now - wall0))
     wall = _time.perf_counter() - wall0
     if not steady:
         log.warning("generate: no steady percolating state by t_max = %g (links %d, wraps %s);"
@@ -434,16 +533,22 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
                      "steady_criterion": "window halves: |d links| <= max(1, tol*mean), "
                                          "|d R_ee| <= tol*mean, percolates x y z"})
     if out is not None:
-        net.save(out)
-        _atomic_netcdf(ds, history_path(out))
+        net.save(out, groups={HISTORY_GROUP: ds})
+        if os.path.exists(ckpt):
+            os.unlink(ckpt)
+        log.info("wrote %s: %d fibres, %d links, t = %.4g, steady %s (%.1f s wall)", out, nf,
+                 len(links[0]), bf.time, bool(steady), wall)
     return net, ds
 
 
-def _check_link_lengths(X, Ru, links, box, step):
+def _check_link_lengths(X, Ru, links, box, step, time):
     fib, sit = links[0], links[1]
     a = np.einsum("lj,lja->la", Ru[sit[:, 0]], X[fib[:, 0]])
     b = np.einsum("lj,lja->la", Ru[sit[:, 1]], X[fib[:, 1]])
     r = np.linalg.norm(a - b - box * links[2], axis=1)
-    if r.max() >= 0.5 * box:
-        raise FloatingPointError(f"step {step}: a link stretched to {r.max():.3g} >= box/2; "
-                                 f"reduce dt")
+    if not r.max() < 0.5 * box:
+        from .simulation import FibreBlowUp
+
+        k = int(np.argmax(np.where(np.isfinite(r), r, np.inf)))
+        raise FibreBlowUp(step, time, int(fib[k, 0]), f"link {k} stretched to {r[k]:.3g} >= "
+                                                      f"box/2; reduce dt")

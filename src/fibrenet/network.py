@@ -9,11 +9,9 @@ periodic image of their second end (deforming coordinates, see
 
 from __future__ import annotations
 
-import contextlib
 import math
 import numbers
 import os
-import secrets
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -222,6 +220,61 @@ class Network:
         """The :class:`~fibrenet.core.chebyshev.Discretisation` of the fibres."""
         return discretisation(self.n_tangent, self.n_uniform, self.length)
 
+    # -- physical checks ---------------------------------------------------
+
+    def check_physical(self) -> None:
+        """Refuse a network no shear run should start from (ValueError naming why).
+
+        Beyond the shapes and index ranges checked on construction, a network
+        read from a file must be physically consistent:
+
+        * the box is not smaller than the fibre length (a fibre would
+          overlap its own periodic images, which neither links nor sterics
+          see);
+        * every fibre is inextensible (unit tangents to 1e-6);
+        * every link, with its image shift at the network's strain, is
+          shorter than half the box: the link vector is then the unique
+          minimum image (the shift cannot be checked by its size alone,
+          since positions are unwrapped and fibres may have diffused many
+          boxes away);
+        * no link is listed twice (same two sites and image), unless the
+          global attribute ``repeated_links = 1`` declares parallel linkers
+          between two sites on purpose.
+        """
+        if self.box < self.length:
+            raise ValueError(f"box: {self.box:g} is smaller than the fibre length "
+                             f"{self.length:g}; a fibre would overlap its own periodic images")
+        if self.n_fibres:
+            from .simulation import tangents_from_positions
+            tangents_from_positions(self.positions, self.discretisation)
+        if not self.n_links:
+            return
+        from .core.links import link_vectors
+
+        r = link_vectors(self.positions, self.links, self.discretisation, self.box,
+                         self.strain)
+        length = np.linalg.norm(r, axis=1)
+        if not np.all(length < 0.5 * self.box):
+            k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
+            raise ValueError(f"link_shifts[{k}] = {self.link_shifts[k].tolist()}: link {k} "
+                             f"(fibres {self.link_fibres[k].tolist()}) is {length[k]:.4g} long "
+                             f"with this image shift, not shorter than box/2 = "
+                             f"{0.5 * self.box:g}")
+        if int(self.attrs.get("repeated_links", 0)) != 1:
+            ends = self.link_fibres * self.n_uniform + self.link_sites
+            flip = ends[:, 0] > ends[:, 1]
+            key = np.concatenate([np.where(flip[:, None], ends[:, ::-1], ends),
+                                  np.where(flip[:, None], -self.link_shifts,
+                                           self.link_shifts)], axis=1)
+            _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
+            if np.any(counts > 1):
+                dup = np.flatnonzero(np.all(key == key[first[np.argmax(counts > 1)]], axis=1))
+                raise ValueError(f"link_fibres: links {dup.tolist()} join the same two sites "
+                                 f"(fibres {self.link_fibres[dup[0]].tolist()}, sites "
+                                 f"{self.link_sites[dup[0]].tolist()}) with the same image; "
+                                 f"set the attribute repeated_links = 1 if parallel linkers "
+                                 f"are intended")
+
     # -- xarray / netCDF ---------------------------------------------------
 
     def to_dataset(self):
@@ -301,9 +354,11 @@ class Network:
             if isinstance(v, np.generic):
                 v = v.item()
             provenance[k] = v
-        return cls(**arrays, **scalars, attrs=provenance)
+        net = cls(**arrays, **scalars, attrs=provenance)
+        net.check_physical()
+        return net
 
-    def save(self, path) -> None:
+    def save(self, path, groups: dict | None = None) -> None:
         """Write the network to a netCDF-4 file, atomically.
 
         The data go to a temporary file in the target folder, are flushed to
@@ -316,6 +371,9 @@ class Network:
         ----------
         path : str or os.PathLike
             Target file.
+        groups : dict of str to xarray.Dataset, optional
+            Further datasets written as netCDF groups of the same file (e.g.
+            the construction history), in the same atomic write.
 
         Raises
         ------
@@ -324,34 +382,16 @@ class Network:
         ValueError
             If ``attrs`` holds a value netCDF cannot store (nothing is created).
         """
+        from .io import atomic_write_dataset
+
         path = os.fspath(path)
         folder = os.path.dirname(os.path.abspath(path))
         if not os.path.isdir(folder):
             raise FileNotFoundError(f"cannot save network to {path!r}: folder "
                                     f"{folder!r} does not exist")
         ds = self.to_dataset()
-        # a hidden name in the same folder, so os.replace is a rename on one
-        # filesystem; created by netCDF itself, so it gets the usual umask
-        tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}."
-                                   f"{secrets.token_hex(4)}.tmp")
-        encoding = {name: {"_FillValue": None} for name in _VARIABLES}
-        try:
-            ds.to_netcdf(tmp, mode="w", format="NETCDF4", engine="netcdf4",
-                         encoding=encoding)
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
-        # persist the rename itself (best effort: not every platform allows it)
-        with contextlib.suppress(OSError):
-            dfd = os.open(folder, os.O_RDONLY)
-            try:
-                os.fsync(dfd)
-            finally:
-                os.close(dfd)
+        atomic_write_dataset(ds, path, encoding={name: {"_FillValue": None}
+                                                 for name in _VARIABLES}, groups=groups)
 
     @classmethod
     def load(cls, path) -> "Network":
@@ -373,9 +413,21 @@ class Network:
         path = os.fspath(path)
         if not os.path.isfile(path):
             raise FileNotFoundError(f"no network file at {path!r}")
-        with xr.open_dataset(path, engine="netcdf4", decode_times=False) as ds:
-            ds.load()
-            return cls.from_dataset(ds)
+        try:
+            ds = xr.open_dataset(path, engine="netcdf4", decode_times=False)
+        except Exception as exc:                   # not netCDF, truncated, HDF errors
+            raise ValueError(f"network: {path!r} is not a readable netCDF file "
+                             f"({type(exc).__name__}: {exc})") from None
+        with ds:
+            try:
+                ds.load()
+            except Exception as exc:
+                raise ValueError(f"network: {path!r} could not be read "
+                                 f"({type(exc).__name__}: {exc})") from None
+            try:
+                return cls.from_dataset(ds)
+            except ValueError as exc:
+                raise ValueError(f"network {path!r}: {exc}") from None
 
 
 def _greedy_links(order_a, order_b):

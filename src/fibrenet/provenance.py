@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import datetime as _dt
+import functools
+import hashlib
 import json
 import platform
 import subprocess
@@ -28,11 +30,35 @@ def git_revision() -> str:
         return "unknown"
 
 
+@functools.lru_cache(maxsize=1)
+def source_hash() -> str:
+    """SHA-256 (first 16 hex digits) of the installed fibrenet sources.
+
+    Every ``.py`` file of the package, in sorted relative-path order, name and
+    content: two installations give the same hash exactly when their code is
+    the same, whether or not they come from a git checkout.  Checkpoints
+    carry it so that a run is never resumed under other code.
+    """
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def code_version() -> dict:
+    """Version, git revision and source hash of the running fibrenet."""
+    return {"fibrenet_version": __version__, "git_revision": git_revision(),
+            "source_hash": source_hash()}
+
+
 def provenance(config: dict | None = None, seed: int | None = None) -> dict:
     """Attributes for a netCDF file: version, git revision, config, seed, host, time."""
     attrs = {
-        "fibrenet_version": __version__,
-        "git_revision": git_revision(),
+        **code_version(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "python": platform.python_version(),
         "host": platform.node(),

@@ -19,6 +19,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 import time as _time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -27,9 +28,10 @@ import numpy as np
 import xarray as xr
 
 from .flow import NoFlow, OscillatoryShear
-from .io import atomic_savez, atomic_write_dataset
+from .interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
+from .io import atomic_savez, atomic_write_dataset, prepare_output
 from .network import Network
-from .provenance import provenance
+from .provenance import code_version, provenance
 from .simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation, Sterics
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
@@ -187,10 +189,61 @@ def unrelabel_tensor(t: np.ndarray, direction: str) -> np.ndarray:
     return out
 
 
+#: marker of a shear checkpoint file (``format`` entry of the .npz)
+CHECKPOINT_FORMAT = "fibrenet-shear-checkpoint"
+CHECKPOINT_VERSION = 1
+#: refuse runs whose sample arrays would take more than this share of memory
+_MAX_MEMORY_SHARE = 0.5
+
+
+def _physical_memory() -> float:
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 16e9
+
+
+def _read_checkpoint(ckpt: Path, run_id: str, force_resume: bool) -> dict | None:
+    """The arrays of checkpoint ``ckpt`` if it belongs to this run, else None.
+
+    Raises ValueError if the file is not a fibrenet shear checkpoint (it is
+    then left alone: it may be somebody's data), or if it was written by
+    other fibrenet code and ``force_resume`` is not set.
+    """
+    try:
+        with np.load(ckpt, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except Exception as exc:                       # zip, pickle, truncation, ...
+        raise ValueError(f"checkpoint: {str(ckpt)!r} exists but is not a readable fibrenet "
+                         f"checkpoint ({type(exc).__name__}: {exc}); refusing to overwrite "
+                         f"it: move it away or name another --checkpoint") from None
+    if str(data.get("format", "")) != CHECKPOINT_FORMAT or "run_id" not in data:
+        raise ValueError(f"checkpoint: {str(ckpt)!r} exists but is not a fibrenet shear "
+                         f"checkpoint; refusing to overwrite it: move it away or name "
+                         f"another --checkpoint")
+    if str(data["run_id"]) != run_id:
+        log.warning("checkpoint %s belongs to another run (id %s != %s); it will be replaced",
+                    ckpt, str(data["run_id"]), run_id)
+        return None
+    here = code_version()
+    theirs = {k: str(data.get(k, "unknown")) for k in here}
+    if theirs["source_hash"] != here["source_hash"]:
+        msg = (f"checkpoint {str(ckpt)!r} was written by other fibrenet code (version "
+               f"{theirs['fibrenet_version']}, revision {theirs['git_revision']}, sources "
+               f"{theirs['source_hash']}; running: {here['fibrenet_version']}, "
+               f"{here['git_revision']}, {here['source_hash']})")
+        if not force_resume:
+            raise ValueError(f"checkpoint: {msg}; resuming would mix two code versions in one "
+                             f"run: delete the checkpoint to start again, or pass "
+                             f"--force-resume")
+        log.warning("%s; resuming anyway (force_resume)", msg)
+    return data
+
+
 def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
               checkpoint_interval: float = 300.0, progress_interval: float = 30.0,
               stop_after_steps: int | None = None,
-              labels: dict | None = None) -> xr.Dataset | None:
+              labels: dict | None = None, force_resume: bool = False) -> xr.Dataset | None:
     """Run one oscillatory-shear simulation and write its dataset.
 
     Parameters
@@ -198,44 +251,86 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     network_path : path
         Network file (``docs/formats.md``).
     out_path : path
-        Output netCDF path (written atomically at the end).
+        Output netCDF path (written atomically at the end); must not be the
+        network file.
     cfg : ShearConfig
         Run parameters.
     checkpoint_path : path, optional
         Checkpoint file (default ``out_path + ".ckpt.npz"``).  Resumed from
-        if it exists and matches this run; removed after success.
+        if it exists and matches this run (configuration, network and code:
+        a checkpoint of other fibrenet sources is refused unless
+        ``force_resume``); removed after success.  A file there that is not a
+        fibrenet checkpoint is never overwritten (ValueError).
     checkpoint_interval : float
-        Wall-clock seconds between checkpoints.
+        Wall-clock seconds between checkpoints (> 0; ``inf``: only on
+        interruption, failure or ``stop_after_steps``).
     stop_after_steps : int, optional
         Stop (after writing a checkpoint) once this many steps are done in
         total; for tests of resumption and for splitting long jobs.
     labels : dict, optional
         Extra string attributes for the output (e.g. ``{"variant": ...}``),
         used by ``fibrenet collect`` to index the run.
+    force_resume : bool
+        Resume a checkpoint written by other fibrenet code (recorded).
 
     Returns
     -------
     xarray.Dataset or None
         The dataset written, or None if stopped early.
+
+    Raises
+    ------
+    ValueError
+        Bad configuration, network file or paths (nothing is written).
+    FibreBlowUp
+        A step failed or diverged; the state before it is in the checkpoint.
+    Interrupted
+        SIGTERM or SIGINT; the checkpoint holds the last completed step, and
+        a rerun continues bitwise as if uninterrupted.
+
+    Every resume is recorded in the output's ``resume_history`` attribute
+    (step, time, code version).
     """
     cfg.validate()
-    out_path = Path(out_path)
-    if not out_path.parent.is_dir():
-        raise ValueError(f"out: folder {str(out_path.parent)!r} does not exist")
+    if not (isinstance(checkpoint_interval, (int, float)) and checkpoint_interval > 0
+            and not math.isnan(checkpoint_interval)):
+        raise ValueError(f"checkpoint_interval must be a positive number of seconds (inf: "
+                         f"none), got {checkpoint_interval!r}")
+    if stop_after_steps is not None and not (isinstance(stop_after_steps, int)
+                                             and stop_after_steps >= 1):
+        raise ValueError(f"stop_after_steps must be a positive integer, got {stop_after_steps!r}")
+    out_path = prepare_output(out_path, "out", inputs=[("network", network_path)])
+    ckpt = Path(checkpoint_path) if checkpoint_path else out_path.with_name(out_path.name + ".ckpt.npz")
+    prepare_output(ckpt, "checkpoint", inputs=[("network", network_path), ("out", out_path)])
     net = Network.load(network_path)
+    if net.n_fibres == 0:
+        raise ValueError(f"network: {str(network_path)!r} holds no fibres")
     n_groups_net = int(net.groups.max()) + 1
     ei_by_group = list(cfg.bending_stiffness)
     if len(ei_by_group) == 1:
         ei_by_group = ei_by_group * n_groups_net
-    if len(ei_by_group) < n_groups_net:
-        raise ValueError(f"bending_stiffness: {len(ei_by_group)} values for "
-                         f"{n_groups_net} subnetworks")
+    if len(ei_by_group) != n_groups_net:
+        raise ValueError(f"bending_stiffness: {len(ei_by_group)} values for the "
+                         f"{n_groups_net} subnetworks of the network (give one value for all, "
+                         f"or one per subnetwork)")
     ei = np.asarray(ei_by_group, dtype=float)[net.groups]
     groups = net.groups.astype(np.int64)
     flow = OscillatoryShear(cfg.amplitude, cfg.frequency)
     if net.strain != 0.0:
         raise ValueError(f"network: positions are at strain {net.strain}; shear runs start "
                          f"from an unstrained network")
+    steps_per_sample = int(round(1.0 / (cfg.frequency * cfg.samples_per_cycle * cfg.dt)))
+    n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
+    n_samples = n_steps // steps_per_sample
+    if n_samples < 1:
+        raise ValueError(f"cycles: {cfg.cycles} cycles at dt = {cfg.dt} give {n_steps} steps, "
+                         f"fewer than one stress sample ({steps_per_sample} steps)")
+    n_mech = len(SHEAR_MECHANISMS)
+    need = 8.0 * n_samples * (1 + n_groups_net * n_mech * 9)
+    if need > _MAX_MEMORY_SHARE * _physical_memory():
+        raise ValueError(f"cycles: {cfg.cycles} cycles ({n_samples} stress samples) need "
+                         f"{need / 1e9:.3g} GB for the stress series, more than half of this "
+                         f"machine's memory")
     sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme)
                if cfg.sterics else None)
     links = {"fibres": net.link_fibres, "sites": net.link_sites,
@@ -257,100 +352,116 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     min_distance = [np.inf]
     #: relaxation summary: [steps, sigma_fg at its first step, at its last, min distance]
     relax_info = np.array([0.0, np.nan, np.nan, np.nan])
-    steps_per_sample = int(round(1.0 / (cfg.frequency * cfg.samples_per_cycle * cfg.dt)))
-    n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
-    n_samples = n_steps // steps_per_sample
     mech_index = [SHEAR_MECHANISMS.index(m) for m in sim.mechanisms]
     times = np.full(n_samples, np.nan)
-    stress = np.full((n_samples, sim.n_groups, len(SHEAR_MECHANISMS), 3, 3), np.nan)
+    stress = np.full((n_samples, sim.n_groups, n_mech, 3, 3), np.nan)
 
     net_digest = _network_digest(net)
     run_id = cfg.digest(net_digest)
-    ckpt = Path(checkpoint_path) if checkpoint_path else out_path.with_name(out_path.name + ".ckpt.npz")
-    if ckpt.exists():
-        with np.load(ckpt) as z:
-            if str(z["run_id"]) == run_id:
-                sim.set_state({k[4:]: z[k] for k in z.files if k.startswith("sim_")})
-                times[:] = z["times"]
-                stress[:] = z["stress"]
-                min_distance[0] = float(z["min_distance"])
-                relax_info = np.array(z["relax_info"])
-                log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
-            else:
-                log.warning("checkpoint %s belongs to another run (id %s != %s); ignoring it",
-                            ckpt, str(z["run_id"]), run_id)
-
-    if cfg.relax_time > 0 and sim.step_count == 0:
-        # zero-strain relaxation of the frozen network (links and sterics on,
-        # no flow): construction leaves overlaps and a residual stress
-        relax = make_sim(sim.positions, NoFlow())
-        n_relax = int(round(cfg.relax_time / cfg.dt))
-        f_ax = 0                                   # solver frame: flow x, gradient y
-        sig = []
-        for k in range(n_relax):
-            fs, ext = relax.step()
-            if k == 0 or k == n_relax - 1:
-                total = relax.stress_sample(fs, ext).sum(axis=(0, 1))
-                sig.append(float(total[f_ax, 1]))
-        relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
-        log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
-                 "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
-        sim = make_sim(relax.positions, flow)
+    resumes: list[dict] = []
+    data = _read_checkpoint(ckpt, run_id, force_resume) if ckpt.exists() else None
+    if data is not None:
+        sim.set_state({k[4:]: v for k, v in data.items() if k.startswith("sim_")})
+        times[:] = data["times"]
+        stress[:] = data["stress"]
+        min_distance[0] = float(data["min_distance"])
+        relax_info = np.array(data["relax_info"])
+        resumes = json.loads(str(data["resumes"]))
+        resumes.append({"step": sim.step_count, "time": sim.time, **code_version()})
+        log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
 
     def _min_distance():
         return min(min_distance[0], sim.min_steric_distance)
 
     def save_checkpoint():
-        atomic_savez(ckpt, run_id=np.array(run_id),
+        atomic_savez(ckpt, format=np.array(CHECKPOINT_FORMAT),
+                     format_version=np.array(CHECKPOINT_VERSION), run_id=np.array(run_id),
+                     **{k: np.array(v) for k, v in code_version().items()},
+                     resumes=np.array(json.dumps(resumes)),
                      **{"sim_" + k: v for k, v in sim.get_state().items()},
                      times=times, stress=stress, min_distance=np.array(_min_distance()),
                      relax_info=relax_info)
 
-    wall0 = last_ckpt = last_log = _time.perf_counter()
-    start_step = sim.step_count
-    log.info("shear run %s: %d fibres, %d links, %d steps (dt = %g), direction %s, "
-             "gamma_0 = %g", run_id, sim.n_fibres, net.n_links, n_steps, cfg.dt,
-             cfg.direction, cfg.amplitude)
-    while sim.step_count < n_steps:
-        t0 = sim.time
-        try:
-            fibre_stress, ext = sim.step()
-        except FibreBlowUp:
-            log.error("blow-up at step %d; last checkpoint kept at %s", sim.step_count, ckpt)
-            raise
-        if sim.step_count % steps_per_sample == 0:
-            k = sim.step_count // steps_per_sample - 1
-            times[k] = t0 + sim.stress_time_offset
-            stress[k] = 0.0
-            stress[k][:, mech_index] = sim.stress_sample(fibre_stress, ext)
-        now = _time.perf_counter()
-        if now - last_log > progress_interval:
-            last_log = now
-            rate = (sim.step_count - start_step) / (now - wall0)
-            log.info("step %d/%d  cycle %.2f/%g  %.1f steps/s  ETA %.0f s%s", sim.step_count,
-                     n_steps, sim.time * cfg.frequency, cfg.cycles, rate,
-                     (n_steps - sim.step_count) / rate,
-                     f"  PCG {sim.mean_solver_iterations:.1f} its/step"
-                     if sim.solver_solves else "")
-        if now - last_ckpt > checkpoint_interval:
-            last_ckpt = now
-            save_checkpoint()
-        if stop_after_steps is not None and sim.step_count >= stop_after_steps \
-                and sim.step_count < n_steps:
-            save_checkpoint()
-            log.info("stopped after %d steps; checkpoint %s", sim.step_count, ckpt)
-            return None
+    with catch_interrupts():
+        if cfg.relax_time > 0 and sim.step_count == 0:
+            # zero-strain relaxation of the frozen network (links and sterics on,
+            # no flow): construction leaves overlaps and a residual stress.
+            # Short and deterministic: an interrupted relaxation starts again.
+            relax = make_sim(sim.positions, NoFlow())
+            n_relax = int(round(cfg.relax_time / cfg.dt))
+            f_ax = 0                                   # solver frame: flow x, gradient y
+            sig = []
+            for k in range(n_relax):
+                if interrupt_requested():
+                    raise Interrupted(interrupt_requested(),
+                                      f"{signal_name(interrupt_requested())} during the "
+                                      f"zero-strain relaxation; rerun to start again")
+                fs, ext = relax.step()
+                if k == 0 or k == n_relax - 1:
+                    total = relax.stress_sample(fs, ext).sum(axis=(0, 1))
+                    sig.append(float(total[f_ax, 1]))
+            relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
+            log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
+                     "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
+            sim = make_sim(relax.positions, flow)
 
-    ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
-                         network_path)
-    ds.attrs.update({"relax_steps": int(relax_info[0]),
-                     "relax_shear_stress_start": float(relax_info[1]),
-                     "relax_shear_stress_end": float(relax_info[2]),
-                     "relax_min_steric_distance": float(relax_info[3])
-                     if np.isfinite(relax_info[3]) else -1.0})
-    ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
-    ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
-    atomic_write_dataset(ds, out_path)
+        wall0 = last_ckpt = last_log = _time.perf_counter()
+        start_step = sim.step_count
+        log.info("shear run %s: %d fibres, %d links, %d steps (dt = %g), direction %s, "
+                 "gamma_0 = %g, from step %d", run_id, sim.n_fibres, net.n_links, n_steps,
+                 cfg.dt, cfg.direction, cfg.amplitude, start_step)
+        while sim.step_count < n_steps:
+            signum = interrupt_requested()
+            if signum:
+                save_checkpoint()
+                raise Interrupted(signum, f"{signal_name(signum)} at step {sim.step_count}/"
+                                          f"{n_steps}: checkpoint written to {str(ckpt)!r}; "
+                                          f"rerun the same command to continue")
+            t0 = sim.time
+            try:
+                fibre_stress, ext = sim.step()
+            except FibreBlowUp as exc:
+                save_checkpoint()
+                exc.args = (f"{exc.args[0]}; the state before this step is in "
+                            f"{str(ckpt)!r}",)
+                log.error("blow-up at step %d; the state before it is kept in %s",
+                          sim.step_count, ckpt)
+                raise
+            if sim.step_count % steps_per_sample == 0:
+                k = sim.step_count // steps_per_sample - 1
+                times[k] = t0 + sim.stress_time_offset
+                stress[k] = 0.0
+                stress[k][:, mech_index] = sim.stress_sample(fibre_stress, ext)
+            now = _time.perf_counter()
+            if now - last_log > progress_interval:
+                last_log = now
+                rate = (sim.step_count - start_step) / (now - wall0)
+                log.info("step %d/%d  cycle %.2f/%g  %.1f steps/s  ETA %.0f s%s",
+                         sim.step_count, n_steps, sim.time * cfg.frequency, cfg.cycles, rate,
+                         (n_steps - sim.step_count) / rate,
+                         f"  PCG {sim.mean_solver_iterations:.1f} its/step"
+                         if sim.solver_solves else "")
+            if now - last_ckpt > checkpoint_interval:
+                last_ckpt = now
+                save_checkpoint()
+            if stop_after_steps is not None and sim.step_count >= stop_after_steps \
+                    and sim.step_count < n_steps:
+                save_checkpoint()
+                log.info("stopped after %d steps; checkpoint %s", sim.step_count, ckpt)
+                return None
+
+        ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
+                             network_path)
+        ds.attrs.update({"relax_steps": int(relax_info[0]),
+                         "relax_shear_stress_start": float(relax_info[1]),
+                         "relax_shear_stress_end": float(relax_info[2]),
+                         "relax_min_steric_distance": float(relax_info[3])
+                         if np.isfinite(relax_info[3]) else -1.0})
+        ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
+        ds.attrs["resumed"] = len(resumes)
+        ds.attrs["resume_history"] = json.dumps(resumes)
+        ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
+        atomic_write_dataset(ds, out_path)
     if ckpt.exists():
         ckpt.unlink()
     log.info("wrote %s (%.1f s wall%s)", out_path, _time.perf_counter() - wall0,

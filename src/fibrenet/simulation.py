@@ -28,7 +28,8 @@ from .core.coupled import (build_preconditioner, implicit_link_correction,
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
 from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
-                         _linearised_link_forces, as_links, validate_link_arrays)
+                         _linearised_link_forces, as_links, link_vectors,
+                         validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
@@ -291,6 +292,19 @@ class Simulation:
         Brownian-built network at gamma_0 = 1 (dt = 1e-3 and 5e-4).  0.6
         damps them (``|R_inf| = 2/3``) at a first-order error about 5x
         smaller than backward Euler's (BENCHMARKS.md section 3).
+    max_step_displacement : float
+        Divergence guard, in units of the fibre length: a step in which any
+        node moves farther than this relative to the affine flow, or any link
+        grows to half the box or more, is rejected with `FibreBlowUp`
+        (the state stays that before the step).  Resolved dynamics moves
+        nodes by at most a few radii per step (a = 0.008 l: the fastest
+        fibres of a sheared network at gamma_0 = 1, dt = 2e-3 move about
+        0.015 l); an unstable step grows geometrically, so the guard stops
+        it long before any value overflows.
+
+    A step also fails with `FibreBlowUp` when a kernel reports a non-finite
+    value or a singular system, when the coupled solve does not converge, or
+    when the stress is not finite.
     """
 
     def __init__(self, positions, *, radius: float, bending_stiffness, dt: float,
@@ -302,7 +316,8 @@ class Simulation:
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
                  time_scheme: str = "backward_euler", theta: float = 0.5,
-                 implicit_tension: bool = True, sterics: Sterics | None = None):
+                 implicit_tension: bool = True, sterics: Sterics | None = None,
+                 max_step_displacement: float = 0.25):
         X = np.asarray(positions, dtype=float)
         if X.ndim != 3 or X.shape[2] != 3:
             raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
@@ -318,6 +333,12 @@ class Simulation:
         for name, value in (("radius", radius), ("dt", dt), ("length", length), ("volume", volume)):
             if not (np.isscalar(value) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        if not (isinstance(max_step_displacement, (int, float, np.floating))
+                and not isinstance(max_step_displacement, bool)
+                and math.isfinite(max_step_displacement) and max_step_displacement > 0):
+            raise ValueError(f"max_step_displacement must be a positive finite number, "
+                             f"got {max_step_displacement!r}")
+        self.max_step_displacement = float(max_step_displacement)
         if radius >= 0.5 * length:
             raise ValueError(f"radius must be much smaller than the length, got {radius!r}")
         ei = np.asarray(bending_stiffness, dtype=float)
@@ -526,7 +547,58 @@ class Simulation:
         (constraint, bending; already divided by the volume) and the stress
         of the other mechanisms by group (n_groups, n_mechanisms - 2, 3, 3):
         cross-linkers (if any), then those the external force reports.
+
+        Raises `FibreBlowUp` (step, time, fibre, reason) if the step fails or
+        diverges (see ``max_step_displacement``); the simulation is then left
+        exactly in its state before the step (`get_state` gives it), so it
+        can be checkpointed or inspected.
         """
+        saved = (self._alpha.copy(), self.last_forces.copy(), self._tension.copy(),
+                 self.solver_iterations, self.solver_solves, self.min_steric_distance)
+        try:
+            return self._step()
+        except FibreBlowUp:
+            (a, lf, tn, self.solver_iterations, self.solver_solves,
+             self.min_steric_distance) = saved
+            self._alpha[:], self.last_forces[:], self._tension[:] = a, lf, tn
+            raise
+
+    def _check_divergence(self, t0, g0, g1, fibre_stress, other):
+        """`FibreBlowUp` if the step just computed (``_tau_new``, ``_xmp_new``)
+        moved a node too far from the affine flow, stretched a link to half
+        the box, or produced a non-finite stress."""
+        if not (np.all(np.isfinite(self._tau_new)) and np.all(np.isfinite(self._xmp_new))):
+            bad = ~(np.isfinite(self._tau_new).all(axis=(1, 2))
+                    & np.isfinite(self._xmp_new).all(axis=1))
+            raise FibreBlowUp(self.step_count, t0, int(np.flatnonzero(bad)[0]),
+                              "non-finite position")
+        chi = self.disc.chi
+        X0 = positions_from_state(self.tau, self.xmp, chi)
+        X1 = positions_from_state(self._tau_new, self._xmp_new, chi)
+        dX = X1 - X0
+        dX[..., 0] -= (g1 - g0) * X0[..., 1]         # the affine part (flow x, gradient y)
+        move = np.sqrt(np.einsum("fja,fja->fj", dX, dX)).max(axis=1)
+        bound = self.max_step_displacement * self.disc.length
+        if not move.max() <= bound:
+            f = int(np.argmax(np.where(np.isfinite(move), move, np.inf)))
+            raise FibreBlowUp(self.step_count, t0, f,
+                              f"a node moved {move[f]:.3g} off the affine flow in one step "
+                              f"(bound {bound:.3g}): the step diverges; reduce dt")
+        if self._n_links:
+            lk = self.links
+            r = link_vectors(X1, lk, self.disc, self.box, g1)
+            length = np.sqrt(np.einsum("la,la->l", r, r))
+            if not length.max() < 0.5 * self.box:
+                k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
+                raise FibreBlowUp(self.step_count, t0, int(lk.fibres[k, 0]),
+                                  f"link {k} stretched to {length[k]:.3g} >= box/2 "
+                                  f"({0.5 * self.box:.3g}): the step diverges; reduce dt")
+        if not (np.all(np.isfinite(fibre_stress)) and np.all(np.isfinite(other))):
+            bad = ~np.isfinite(fibre_stress).all(axis=(1, 2, 3))
+            f = int(np.flatnonzero(bad)[0]) if bad.any() else -1
+            raise FibreBlowUp(self.step_count, t0, f, "non-finite stress")
+
+    def _step(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.disc
         t0 = self.time
         # time from the step count, not by accumulating dt (no drift: t = 2.0
@@ -653,11 +725,7 @@ class Simulation:
                              contact, other)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
-        if not (np.all(np.isfinite(self._tau_new)) and np.all(np.isfinite(self._xmp_new))):
-            bad = ~(np.isfinite(self._tau_new).all(axis=(1, 2))
-                    & np.isfinite(self._xmp_new).all(axis=1))
-            raise FibreBlowUp(self.step_count, t0, int(np.flatnonzero(bad)[0]),
-                              "non-finite position")
+        self._check_divergence(t0, g0, self.flow.strain(t1), self._fibre_stress, other)
         if self.time_scheme != "backward_euler":
             if self._tau_prev is None:
                 self._tau_prev, self._xmp_prev = self.tau.copy(), self.xmp.copy()

@@ -13,7 +13,7 @@ from numba import njit
 from ._jit import FASTMATH
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def cholesky_inplace(A, n):
     """Lower Cholesky factor of the leading n x n block of A, in place.
 
@@ -40,7 +40,7 @@ def cholesky_inplace(A, n):
     return True
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def add_row_combination(out, i, coef, sign, X, k_end, m):
     """``out[i, :m] += sign * sum_{k < k_end} coef[k] X[k, :m]``.
 
@@ -66,7 +66,7 @@ def add_row_combination(out, i, coef, sign, X, k_end, m):
         k += 1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def forward_substitution(L, B, n, m):
     """Solve L Y = B in place (B is n x m), L lower triangular (row i updated
     from the finished rows above it, `add_row_combination`)."""
@@ -77,7 +77,7 @@ def forward_substitution(L, B, n, m):
             B[i, c] *= inv
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def gram_lower(Y, A, n, m):
     """Lower triangle of ``A = Y^T Y`` (Y is n x m, A m x m; the upper is not set).
 
@@ -106,7 +106,7 @@ def gram_lower(Y, A, n, m):
         r += 1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def forward_vec(L, b, n):
     """Solve L y = b in place for a vector."""
     for i in range(n):
@@ -116,7 +116,7 @@ def forward_vec(L, b, n):
         b[i] = v / L[i, i]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def backward_vec(L, b, n):
     """Solve L^T y = b in place for a vector (L lower triangular)."""
     # column-oriented: once y_i is known, remove it from the earlier rows
@@ -128,14 +128,14 @@ def backward_vec(L, b, n):
             b[k] -= L[i, k] * yi
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def cholesky_solve_vec(L, b, n):
     """Solve (L L^T) y = b in place."""
     forward_vec(L, b, n)
     backward_vec(L, b, n)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def clamp_spd(A, n, rel_floor):
     """Replace symmetric A by its nearest matrix with eigenvalues >= floor.
 

@@ -50,7 +50,7 @@ __all__ = [
 # numba kernels
 # ---------------------------------------------------------------------------
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2):
     """Nodal forces of a link force f on site p of fibre i (+f) and site q of fibre j (-f)."""
     for a in range(R_u.shape[1]):
@@ -64,7 +64,7 @@ def _scatter_link_force(forces_out, R_u, i, j, p, q, f0, f1, f2):
         forces_out[j, a, 2] -= rq * f2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _link_vector(X, R_u, i, j, p, q, nx, ny, nz, box, strain):
     """Lab-frame link vector r of one link (see module docstring).
 
@@ -93,7 +93,7 @@ def _link_vector(X, R_u, i, j, p, q, nx, ny, nz, box, strain):
     return r0, r1, r2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _link_vectors(X, R_u, link_fibres, link_sites, link_shifts, box, strain, out):
     """Kernel of :func:`link_vectors`: r of every link into ``out`` (nl, 3)."""
     for k in range(link_fibres.shape[0]):
@@ -106,7 +106,7 @@ def _link_vectors(X, R_u, link_fibres, link_sites, link_shifts, box, strain, out
         out[k, 2] = r2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _add_link_stress(stress_out, gi, gj, r, f, inv_volume):
     """stress_out += -(1/V) r f^T of one link, split between its fibres'
     groups: all of it to a link within one group, half to each otherwise."""
@@ -119,7 +119,7 @@ def _add_link_stress(stress_out, gi, gj, r, f, inv_volume):
                 stress_out[gj, a, b] += s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                  stiffness, box, strain, forces_out, stress_out, fibre_group):
     """Accumulate link forces and stress; return the total link energy.
@@ -179,7 +179,7 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
     return energy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _link_stress_by_group(r, f, link_fibres, fibre_group, inv_volume, stress_out):
     """stress_out[g] += -(1/V) sum_l r_l f_l^T by group (`_add_link_stress`),
     serial, in link order."""
@@ -188,7 +188,7 @@ def _link_stress_by_group(r, f, link_fibres, fibre_group, inv_volume, stress_out
                          fibre_group[link_fibres[k, 1]], r[k], f[k], inv_volume)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                          stiffness, box, strain, out):
     """Positive semi-definite part of ``d^2 E_k / dr^2`` per link into ``out`` (nl, 3, 3).
@@ -229,7 +229,7 @@ def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_leng
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                             stiffness, box, strain_a, strain_t, hess, r_a_out, f_out,
                             forces_out):

@@ -85,7 +85,7 @@ def straight_rod_mobility(c: float, viscosity: float = 1.0) -> tuple[float, floa
     return 2.0 * (c - 1.0) / k, (c + 1.0) / k
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _add_local_galerkin(G, tau_up, E_up, coef_aniso, G_scalar):
     """G += scalar part (precomputed) + sum_q b_q (E_q ⊗ t_q)(E_q ⊗ t_q)^T.
 
@@ -117,7 +117,7 @@ def _add_local_galerkin(G, tau_up, E_up, coef_aniso, G_scalar):
             G[col, r] = G[r, col]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _pair_products(E_up, HH):
     """HH[p, q] = E[q, i] E[q, m] for the node pairs p = (i, m), i >= m (row-major)."""
     n_up, n_pos = E_up.shape
@@ -129,7 +129,7 @@ def _pair_products(E_up, HH):
             p += 1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab):
     """Same result as `_add_local_galerkin`, organised for speed.
 
@@ -192,7 +192,7 @@ def _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab):
             G[col, r] = G[r, col]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
     """Finite-part operator at the position nodes, density -> velocity.
 
@@ -257,7 +257,7 @@ def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
                                            * inv8pimu + dqj * itt * inv8pimu)
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _add_symmetrised_projection(G, W, M, work):
     """G += sym(W ⊗ I3 @ M): Galerkin moments of the collocated finite part.
 

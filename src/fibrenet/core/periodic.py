@@ -45,7 +45,7 @@ __all__ = [
 # numba kernels
 # ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _image_shift_vectors(shifts, box, strain, out):
     """Lab-frame translation of each integer image ``shifts[k]`` into ``out[k]``."""
     for k in range(shifts.shape[0]):
@@ -54,7 +54,7 @@ def _image_shift_vectors(shifts, box, strain, out):
         out[k, 2] = box * shifts[k, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrap_coordinate(v, box):
     """Return (w, n) with ``v = w + n box`` and ``0 <= w < box`` exactly.
 
@@ -77,7 +77,7 @@ def _wrap_coordinate(v, box):
     return w, np.int64(n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrap_deforming(points, box, strain, out, images):
     """Deforming coordinates of ``points`` wrapped into [0, box)^3.
 
@@ -98,7 +98,7 @@ def _wrap_deforming(points, box, strain, out, images):
         images[k, 2] = n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _minimum_image_one(dx, dy, dz, box, strain):
     """Lees-Edwards reduction of one separation; returns (dx, dy, dz, nx, ny, nz).
 
@@ -117,7 +117,7 @@ def _minimum_image_one(dx, dy, dz, box, strain):
     return dx, dy, dz, np.int64(nx), np.int64(ny), np.int64(nz)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _minimum_image(dr, box, strain, out, images):
     """Kernel of :func:`minimum_image`: one separation per row of ``dr``."""
     for k in range(dr.shape[0]):

@@ -54,7 +54,7 @@ CHUNK = 8
 CLAMP_FLOOR = 1e-10
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _normal_basis(t, n1, n2):
     """Two unit normals of t (deterministic: cross with the least aligned axis)."""
     ax = abs(t[0])
@@ -81,7 +81,7 @@ def _normal_basis(t, n1, n2):
         n2[a] /= nrm
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def fill_frame(tau_f, V):
     """The kinematic frame of one fibre: rows 2k, 2k+1 two unit normals of tau_k, then x, y, z."""
     n_tan = tau_f.shape[0]
@@ -97,7 +97,7 @@ def fill_frame(tau_f, V):
             V[2 * n_tan + b, a] = 1.0 if a == b else 0.0
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _positions(tau, xmp, chi, X):
     """X = chi [tau; X_mp] for one fibre."""
     n_pos = chi.shape[0]
@@ -110,7 +110,7 @@ def _positions(tau, xmp, chi, X):
             X[j, a] = acc
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def rotate_tangent(alpha, V, k, tau_frame, tau_base, h, out):
     """Rotate ``tau_base`` by ``Omega h``, ``Omega = tau_frame x dtau_k``.
 
@@ -146,7 +146,7 @@ def rotate_tangent(alpha, V, k, tau_frame, tau_base, h, out):
         out[2] = t2
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def combine_states(tau, tau_prev, xmp, xmp_prev, a, b, c, tau_out, xmp_out):
     """A multistep state from X^n and X^{n-1}: unit tangents along
     ``a tau + b tau_prev`` and midpoints ``(a xmp + b xmp_prev) / c``
@@ -165,7 +165,7 @@ def combine_states(tau, tau_prev, xmp, xmp_prev, a, b, c, tau_out, xmp_out):
             xmp_out[f, d] = (a * xmp[f, d] + b * xmp_prev[f, d]) / c
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def positions_from_state(tau, xmp, chi):
     """Positions (n_fibres, N+1, 3) from tangents and midpoints."""
     nf = tau.shape[0]
@@ -175,7 +175,7 @@ def positions_from_state(tau, xmp, chi):
     return X
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                        use_finite_part, inv8pimu,
                     chi, W, Wchi, bending_force_tau, bending_tau, T2, Tup, E_up, G_scalar,
@@ -213,7 +213,7 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
                           work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _assembly_scratch(n_pos, E_up, n_tau_up):
     """Per-chunk work arrays of `_assemble_one` (all overwritten per fibre) and
     the fixed node-pair products HH of `_pair_products`."""
@@ -226,7 +226,7 @@ def _assembly_scratch(n_pos, E_up, n_tau_up):
             np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty(n3))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_scalar,
                        coef_aniso, D, Q, s_pos, HH, wab, M, work, G, tau_pos, xss):
     """Overwrite G with fibre f's Galerkin mobility: local drag (+ finite part)."""
@@ -251,7 +251,7 @@ def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_sc
         _add_symmetrised_projection(G, W, M, work)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                   use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
                   Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, A, rhs, L, V,
@@ -335,7 +335,7 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
             rhs[c] += Y[r, c] * zr
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def step_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                    use_finite_part, inv8pimu, chi, W, Wchi, bending_force_tau, bending_tau, T2,
                    Tup, E_up, G_scalar, coef_aniso, D, Q, s_pos, implicit_tension, lam,
@@ -387,13 +387,13 @@ def step_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_
                         stress_out, forces_out, velocity_out, status, X, U, z, tau_lin)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _node_basis(c, n_tan):
     """Column c of K acts through chi's column k_c: tangent c // 2, or the midpoint."""
     return c // 2 if c < 2 * n_tan else n_tan
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     """Treat the geometric stiffness of fibre tension implicitly (in place on A).
 
@@ -424,7 +424,7 @@ def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
         _tension_one(f, A[f], rhs[f], V[f], lam, tau, tau_b, chi, h, tension_out)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _tension_one(f, A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     """Fibre f of `add_tension_stiffness`, on its views A, rhs and V."""
     n_pos = chi.shape[0]
@@ -444,7 +444,7 @@ def _tension_one(f, A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
                                + V[c, 2] * (tau_b[f, k, 2] - tau[f, k, 2]))
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def solve_fibre_blocks(A, rhs, alpha_out, status):
     """Independent per-fibre solves ``A_f alpha_f = rhs_f`` (explicit coupling)."""
     nf, n_alpha = rhs.shape
@@ -456,7 +456,7 @@ def solve_fibre_blocks(A, rhs, alpha_out, status):
             status[f] = STATUS_SOLVE_FAILED
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _solve_one(A, rhs, alpha):
     """alpha = A^-1 rhs by Cholesky, factorising A in place; False if A is not SPD."""
     n_alpha = rhs.shape[0]
@@ -468,7 +468,7 @@ def _solve_one(A, rhs, alpha):
     return True
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def finish_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                      alpha_all, LG, V_all,
                   chi, W, bending_force_tau,
@@ -502,7 +502,7 @@ def finish_fibres_at(tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shea
                             velocity_out, status, X, U, h, tau_lin)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _finish_one(f, tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                 alpha, L, V, chi, W, bending_force_tau, tau_new, xmp_new, stress_out,
                 forces_out, velocity_out, status, X, U, h, tau_lin):
@@ -573,7 +573,7 @@ def _finish_one(f, tau, xmp, tau_b, xmp_b, theta, ei, f_ext, u_extra, dt, shear_
         xmp_new[f, b] = xmp_b[f, b] + dt * alpha[2 * n_tan + b]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def assemble_fibres(tau, xmp, ei, f_ext, u_extra, dt, shear_rate, use_finite_part, inv8pimu,
                     chi, W, Wchi, bending_force_tau, bending_tau, T2, Tup, E_up, G_scalar,
                     coef_aniso, D, Q, s_pos, A_out, rhs_out, LG_out, V_out, status, n_clamped):
@@ -584,7 +584,7 @@ def assemble_fibres(tau, xmp, ei, f_ext, u_extra, dt, shear_rate, use_finite_par
                        n_clamped)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def finish_fibres(tau, xmp, ei, f_ext, u_extra, dt, shear_rate, alpha_all, LG, V_all,
                   chi, W, bending_force_tau, tau_new, xmp_new, stress_out, forces_out,
                   velocity_out, status):
