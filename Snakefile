@@ -1,5 +1,5 @@
 # fibrenet: Snakemake (>= 9) workflow reproducing the paper's run matrix
-# (../shared/design/MODEL.md sections 1 and 11). See workflow/README.md.
+# (docs/model.md sections 1 and 11). See workflow/README.md.
 #
 #   snakemake -n                                   # plan the full matrix
 #   snakemake --configfile config/smoke.yaml -c2   # shrunk matrix, < 3 min

@@ -1,6 +1,6 @@
 """BDF2 against backward Euler: order on a smooth network, robustness on a built one.
 
-Two measurements (BENCHMARKS.md section 3d), implicit links, gamma_0 = 1:
+Two measurements (docs/validation.md), implicit links, gamma_0 = 1:
 
 1. ``random_network(20, box=0.7, n_tangent=8, seed=1)`` (straight fibres,
    links at rest), 0.5 time units: relative L2 error of sigma_xy (after

@@ -1,4 +1,4 @@
-"""Free Brownian fibres against the exact discrete worm-like chain (issue: network construction).
+"""Free Brownian fibres against the exact discrete worm-like chain.
 
 For each persistence length, prints the exact discrete equilibrium
 (Metropolis on the discrete chain, no dynamics), the continuum WLC, and the
@@ -8,7 +8,7 @@ with standard errors over independent fibres (chains).  ``--scheme`` and
 
     NUMBA_NUM_THREADS=2 python benchmarks/brownian_study.py --n-tangent 9
 
-BENCHMARKS.md section 5 holds the numbers (400 fibres, 0.2 + 2.0 time units,
+docs/validation.md holds the numbers (400 fibres, 0.2 + 2.0 time units,
 128 chains x 40000 sweeps: about 3 minutes per persistence length).
 """
 

@@ -1,4 +1,4 @@
-"""Explicit cross-linker time-step study (issue: cross-linked networks).
+"""Explicit cross-linker time-step study.
 
 For a random 300-fibre network with the paper's K_c = 800, ell = 0.02,
 N_u = 3 (N = 12, finite part on), at gamma_0 = 0.05 and 1:

@@ -1,4 +1,4 @@
-"""Implicit vs explicit cross-linkers: accuracy and cost (issue: implicit links).
+"""Implicit vs explicit cross-linkers: accuracy and cost.
 
 On a 300-fibre network (K_c = 800, ell-scale links, N_u = 3, N = 12, finite
 part on, sterics off), at gamma_0 = 0.05 and 1 for ``--cycles`` cycles, run
@@ -14,9 +14,8 @@ G''_1, with wall time per simulated cycle and mean PCG iterations.
     NUMBA_NUM_THREADS=1 python benchmarks/implicit_study.py --workdir results/implicit_study
 
 Without ``--network`` the network is ``random_network(300, link_cutoff=0.1,
-rest_length="initial", seed=1)`` (sessions 1-2).  The acceptance study of
-BENCHMARKS.md section 3e (session 3) used the generated network, one process
-per amplitude::
+rest_length="initial", seed=1)``.  The acceptance study of docs/decisions.md
+D10 used the generated network, one process per amplitude::
 
     fibrenet generate --seed 1 --out W/network.nc
     NUMBA_NUM_THREADS=1 python benchmarks/implicit_study.py --workdir W \

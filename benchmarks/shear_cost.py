@@ -1,4 +1,4 @@
-"""Cost of a network shear step relative to the bare core step (issue: networks).
+"""Cost of a network shear step relative to the bare core step.
 
 For random networks at the paper's density (300 fibres in a cube of side 1.5;
 3000 fibres in a cube of side 1.5 * 10^(1/3)), N = 12, N_u = 3, prints the

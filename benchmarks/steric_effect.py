@@ -7,7 +7,7 @@ zero-strain relaxation of ``--relax`` time units first; implicit sterics
 (``--eps0``, relaxation at eps0 = 1 first is not possible through the CLI,
 so the relaxation runs at the shear eps0).  Prints G'_1 and G''_1 over the
 last cycle, a_0 (the mean stress), the closest steric approach and the wall
-time (BENCHMARKS.md section 3f).
+time (docs/decisions.md D19).
 
     NUMBA_NUM_THREADS=1 python benchmarks/steric_effect.py NETWORK.nc
 """

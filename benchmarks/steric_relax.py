@@ -5,7 +5,7 @@ solve with the implicit links, BDF2), relaxes it at zero strain for
 ``--relax`` time units, then shears it at ``--amplitude`` for ``--cycles``;
 prints, every ``--every`` steps, the closest approach of steric quadrature
 points of different fibres (in units of a), the number of contacts, PCG
-iterations and wall time per step (BENCHMARKS.md section 3f), and how often
+iterations and wall time per step (docs/decisions.md D19), and how often
 the steric pair list had to be searched again (``--skin``).
 
     NUMBA_NUM_THREADS=1 python benchmarks/steric_relax.py NETWORK.nc --eps0 1

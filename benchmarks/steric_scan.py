@@ -4,7 +4,7 @@ Runs one cycle of oscillatory shear (gamma_0 = 1, BDF2, dt = 2e-3, implicit
 links, sterics explicit) on a network file for several ``eps0`` (delta = a)
 and prints the minimum centreline distance reached, the largest steric and
 total |sigma_xy|, and the first-harmonic moduli against the run without
-sterics (BENCHMARKS.md section 3c).
+sterics (docs/decisions.md D7).
 
     NUMBA_NUM_THREADS=1 python benchmarks/steric_scan.py NETWORK.nc [--eps0 0 1e-3 1e-2 0.1 1]
 """

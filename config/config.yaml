@@ -1,4 +1,4 @@
-# The paper's run matrix (MODEL.md sections 1 and 11).
+# The paper's run matrix (docs/model.md sections 1 and 11).
 # 3 networks (one per seed, shared by all variants) and
 # 5 variants x 2 amplitudes x 3 directions x 3 seeds = 90 shear runs.
 
@@ -6,19 +6,19 @@ seeds: [1, 2, 3]
 
 # Network construction.
 network:
-  # "generate": Brownian construction with dynamic cross-linking (MODEL.md s.1);
-  # "random": straight random fibres with nearby links (test bed, exists today).
+  # "generate": Brownian construction with dynamic cross-linking (docs/model.md section 5);
+  # "random": straight random fibres with nearby links (test bed).
   builder: generate
   n_fibres: 300         # double network: labels 0 and 1, 150 each
   box: 1.5              # periodic cube side L_d
   n_tangent: 12         # N, tangent Chebyshev points (positions N + 1)
-  # linker occupancy (fibrenet.kinetics; BENCHMARKS.md s.4): one link per site
+  # linker occupancy (fibrenet.kinetics; docs/decisions.md D5): one link per site
   # pair, at most 3 per site (one per site gives a floppy network at N_u = 3)
   site_model: one_link_per_pair
   max_links_per_site: 3
 
 # Bending stiffness EI per subnetwork label [label 0, label 1];
-# EI = 2 eps / chi (MODEL.md s.1): l_p 10 -> 6.557, 5 -> 3.279, 2 -> 1.311.
+# EI = 2 eps / chi (docs/model.md section 1): l_p 10 -> 6.557, 5 -> 3.279, 2 -> 1.311.
 variants:
   single_lp10: {ei: [6.557, 6.557]}
   single_lp5:  {ei: [3.279, 3.279]}
@@ -32,7 +32,7 @@ directions: [x, y, z]     # flow direction
 shear:
   cycles: 20
   # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
-  # generated seed-1 network (5 cycles, BENCHMARKS.md s.3e): G'_1 within 4e-6 and
+  # generated seed-1 network (5 cycles, docs/decisions.md D10): G'_1 within 4e-6 and
   # G''_1 within 0.3% (gamma_0 = 1; 0.04% at 0.05) of the converged value at
   # dt = 2e-3 (dt = 1e-3: G''_1 within 0.07%, at twice the cost).
   dt: 2.0e-3
@@ -44,13 +44,13 @@ shear:
   # bdf2: second order and L-stable (the stiff bending modes of rough thermal
   # fibres are damped); stable on the generated networks once fibre tension is
   # implicit. backward_euler is first order (G''_1 off by 22% at dt = 1e-3);
-  # crank_nicolson crumples generated networks (BENCHMARKS.md s.3d).
+  # crank_nicolson crumples generated networks (docs/decisions.md D10).
   time_scheme: bdf2
   mobility: sbt                # sbt (local drag + finite part) or local
-  # Sterics: implicit contacts (BENCHMARKS.md s.3f). With eps0 = 10 and a
+  # Sterics: implicit contacts (docs/decisions.md D19). With eps0 = 10 and a
   # zero-strain relaxation of 0.1 first they keep fibres ~2a apart at
-  # gamma_0 = 1 (median closest approach 2.4a) as MODEL.md asks, but they
-  # change the moduli (G'_1 at 5% strain ~2x) and cost ~3.7x, so the
+  # gamma_0 = 1 (median closest approach 2.4a) as docs/model.md asks, but they
+  # change the moduli (G'_1 at 5% strain ~2x) and cost ~3x, so the
   # reproduction as run is without them; to include them set
   # sterics: true, steric_eps0: 10.0, relax_time: 0.1
   sterics: false

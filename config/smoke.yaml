@@ -4,7 +4,7 @@
 #   snakemake --configfile config/smoke.yaml --cores 2
 seeds: [1]
 network:
-  # random until the Brownian builder (fibrenet generate) lands
+  # straight random fibres (fibrenet random-network); config.yaml uses fibrenet generate
   builder: random
   n_fibres: 12
   box: 1.5

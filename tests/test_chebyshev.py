@@ -1,4 +1,4 @@
-"""Discretisation: chi map, differentiation, resampling, quadrature (MODEL.md 2)."""
+"""Discretisation: chi map, differentiation, resampling, quadrature (docs/model.md section 2)."""
 
 import numpy as np
 import pytest

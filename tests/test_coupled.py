@@ -227,7 +227,7 @@ def test_bdf2_converges_on_a_brownian_built_network(tmp_path):
     5-14x their rest length at strain ~1): converged to 2e-3 between dt = 2e-4 and 1e-4
     over t <= 0.25 (measured 4.3e-4).  Regression: with the tension's geometric
     stiffness explicit, a period-2 tangent oscillation grows on a tensioned fibre from
-    t ~ 0.19 and the two runs differ by 6.1e-2 at t = 0.25 (BENCHMARKS.md s.3d)."""
+    t ~ 0.19 and the two runs differ by 6.1e-2 at t = 0.25 (docs/decisions.md D9)."""
     from fibrenet.flow import OscillatoryShear
     from fibrenet.generate import GenerateConfig, generate_network
     from fibrenet.simulation import Mobility, Simulation

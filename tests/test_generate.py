@@ -56,7 +56,7 @@ def test_short_run_writes_network_and_history(tmp_path):
 
 
 def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_path):
-    """40 fibres in a 1.1 box, every other parameter the paper's (MODEL.md s.1).
+    """40 fibres in a 1.1 box, every other parameter the paper's (docs/model.md section 1).
 
     Steady and percolating in x, y, z within t = 2 and well under a minute
     of wall time (one link per site pair, at most 3 per site).  Seeds 1 and

@@ -16,7 +16,7 @@ at most one linker end, so the joint states are
 
 with rates  E->A, E->B: k_on;  A->E: k_off;  A->S2: k_on (a reservoir linker
 binds B);  A->D: k_on_s w;  S2->A, S2->B: k_off;  D->A, D->B: k_off_s / 2; and
-the mirror images for B.  (The brief's 4-state chain {E, A, B, AB} omits S2:
+the mirror images for B.  (A 4-state chain {E, A, B, AB} would omit S2:
 while A holds a singly bound linker, B is still empty and can take a linker
 from the reservoir.)  Every cycle has equal products of rates both ways, so
 detailed balance holds and, with x = k_on / k_off,

@@ -1,7 +1,7 @@
 """Benchmark of the core step: microseconds per fibre-step (prints a table).
 
 Not a timed test: run ``fibrenet bench`` on an idle machine and record the
-output in BENCHMARKS.md with the machine and thread count.
+output in docs/performance.md with the machine and thread count.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ def time_core_step(n_fibres: int, n_tangent: int, finite_part: bool = True,
                    n_steps: int = 20, seed: int = 0, repeats: int = 5) -> float:
     """Wall time per fibre-step (microseconds) of the bare core step: the
     best of ``repeats`` blocks of ``n_steps`` steps.  The best block is the
-    code's speed; this VM has slow phases of a second or more (BENCHMARKS.md
-    section 1), which 3 short blocks did not always escape."""
+    code's speed; a shared VM has slow phases of a second or more
+    (docs/performance.md), which 3 short blocks did not always escape."""
     rng = np.random.default_rng(seed)
     X = straight_fibres(rng.uniform(0, 1.5, (n_fibres, 3)), rng.normal(size=(n_fibres, 3)),
                         n_tangent=n_tangent)

@@ -1,4 +1,4 @@
-"""Brownian dynamics of inextensible fibres (MODEL.md section 9).
+"""Brownian dynamics of inextensible fibres (docs/model.md section 9).
 
 Target
 ------
@@ -36,7 +36,7 @@ Mobility models
     Ito drift ``kT div M`` is exactly zero on the product of spheres, the
     noise is diagonal, and each tangent's update is a geodesic (Rodrigues)
     step, so the scheme converges to the exact discrete equilibrium
-    (measured: ``tests/test_brownian.py``, BENCHMARKS.md).  It is not the
+    (measured: ``tests/test_brownian.py``, docs/decisions.md D3).  It is not the
     hydrodynamics of the shear runs: dynamics during construction are
     approximate (bending relaxation rates differ from SBT by O(1) factors),
     equilibrium structure is exact.
@@ -50,7 +50,7 @@ Mobility models
     1e-4, 1e-5 against 0): the end-localised Chebyshev modes have a mobility
     ~1e5 times the rigid-body one, so the Euler-Maruyama weak error of the
     configuration-dependent drift is huge.  Kept for study only; a midpoint
-    scheme (Maxian et al.) is the known remedy, not yet built.
+    scheme (Maxian et al.) is the known remedy, not implemented.
 
 Reproducibility: one ``numpy.random.Generator`` draws the whole noise array
 per step in C order (fibre, component); every kernel is per fibre with a

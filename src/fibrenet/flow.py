@@ -1,4 +1,4 @@
-"""Background flows: simple shear, steady or oscillatory (MODEL.md section 7).
+"""Background flows: simple shear, steady or oscillatory (docs/model.md section 7).
 
 The flow is ``u0 = g'(t) * y e_x`` (flow x, gradient y) in the solver's own
 frame; other directions are a relabelling of the network (see

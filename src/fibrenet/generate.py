@@ -1,4 +1,4 @@
-"""Network construction: Brownian fibres with dynamic cross-linking (MODEL.md §1, 5, 9).
+"""Network construction: Brownian fibres, dynamic cross-linking (docs/model.md sections 1, 5, 9).
 
 Procedure (``generate_network``)
 --------------------------------
@@ -77,7 +77,7 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class GenerateConfig:
-    """Parameters of the construction (defaults: MODEL.md §1, paper size)."""
+    """Parameters of the construction (defaults: docs/model.md section 1, paper size)."""
 
     n_fibres: int = 300
     box: float = 1.5
@@ -103,7 +103,7 @@ class GenerateConfig:
     finite_part: bool = False
     delta: float = 0.1
     mobility_model: str = "tangent_local"
-    # decision (BENCHMARKS.md s.4): one link per site pair, at most 3 per site.
+    # docs/decisions.md D5: one link per site pair, at most 3 per site.
     # One link per site leaves ~1.5 links per fibre and a floppy network (G'_1 = 0.5
     # at 5% strain, I3/I1 = 0.23); caps of 2 and 3 give G'_1 = 506 and 1092, periodic
     # and linear at 5% as in the paper; no cap runs away (bundling) and breaks
@@ -111,8 +111,8 @@ class GenerateConfig:
     site_model: str = "one_link_per_pair"
     #: with site_model one_link_per_pair: cap on links per site (0: unlimited)
     max_links_per_site: int = 3
-    #: steric strength eps0 during construction (0: off, the default; MODEL.md
-    #: s.6, `core.sterics`, resolved grid); delta = steric_delta or the radius
+    #: steric strength eps0 during construction (0: off, the default; docs/model.md
+    #: section 6, `core.sterics`, resolved grid); delta = steric_delta or the radius
     steric_eps0: float = 0.0
     steric_delta: float = 0.0
     #: initial placement: no two straight fibres closer than this (0: plain
@@ -412,7 +412,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "percolates_xyz": int(bool(hist["wraps_x"][-1] and hist["wraps_y"][-1]
                                    and hist["wraps_z"][-1])) if hist["time"] else 0,
     })
-    # subnetwork labels for the double networks (MODEL.md s.11: half the fibres in
+    # subnetwork labels for the double networks (docs/model.md section 11: half the fibres in
     # each): fibres are i.i.d. at the start, so the index split is a random split
     labels = (np.arange(nf) >= nf // 2).astype(np.int64)
     net = Network(positions=Xn, groups=labels, link_fibres=links[0], link_sites=links[1],

@@ -1,4 +1,4 @@
-"""Cross-linker binding kinetics on fixed fibres (MODEL.md section 5).
+"""Cross-linker binding kinetics on fixed fibres (docs/model.md section 5).
 
 Three site models share the candidate search and the link table:
 :class:`OneLinkPerPairKinetics` (the construction default, with at most 3
@@ -53,13 +53,11 @@ the same sequence of calls therefore give the same trajectory.
 
 Limitations
 -----------
-The fibres are fixed: the candidate pairs (and their rates) are found once,
-at construction, with a periodic k-d tree (``scipy.spatial.cKDTree``, as
-:func:`fibrenet.network.random_network` does) at zero strain, and every
-doubly bound link is reported with the minimum-image shift of its two sites.
-Moving (Brownian) fibres will need the candidate list rebuilt each step from
-a cell list in sheared coordinates, and the image shift of existing links
-carried along (not recomputed) once fibres move by more than ``L/2``.  The
+The candidate pairs (and their rates) are found at construction and, as the
+fibres move, by `update_sites` (a Verlet list), with a periodic k-d tree
+(``scipy.spatial.cKDTree``, as :func:`fibrenet.network.random_network` does)
+at zero strain (construction does not shear), and every doubly bound link is
+reported with the minimum-image shift of its two sites.  The
 per-event cost is ``O(n_sites + n_candidate_pairs)`` (propensities recomputed
 from the state arrays, which keeps them exact, without drift), fine for the
 paper's 900 sites.
@@ -549,8 +547,8 @@ def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_
 class OneLinkPerSiteKinetics(LinkerKinetics):
     """Linker kinetics where a site holds any number of dangling linkers but one link.
 
-    Model (the construction default; a documented decision, see
-    ``docs/formats.md`` and the network-construction issue)
+    Model (an alternative to the default one-link-per-pair model, see
+    docs/decisions.md D5)
     ------------------------------------------------------------------
     The exclusive model of :class:`LinkerKinetics` (one linker end per site)
     with the paper's rates (``k_on / k_off = 500``) keeps 99.8 % of the sites
@@ -745,7 +743,7 @@ class OneLinkPerPairKinetics(LinkerKinetics):
     several links (at most ``max_links_per_site``, default unlimited), at most
     one per partner site (an option for studying
     connectivity: with N_u = 3 the one-link-per-site model gives ~1.5 links
-    per fibre and a floppy network, see BENCHMARKS.md section 4).
+    per fibre and a floppy network, see docs/decisions.md D5).
 
     Reactions: reservoir binding ``k_on`` per site; dangling unbinding ``k_off``
     each; a dangling linker on site s binds t (in the window, different fibre,

@@ -410,7 +410,7 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
     link_cutoff : float
         Two binding sites on different fibres closer than this (minimum
         image, zero strain) are candidates for a link.  The default 0.06 is
-        about MODEL.md's ell + binding window (0.02 + 0.0405).  Must be
+        about docs/model.md's ell + binding window (0.02 + 0.0405).  Must be
         below ``box / 2`` so the minimum image is unique.
     rest_length : "initial" or float
         ``"initial"``: each link's rest length is its initial length (the

@@ -1,4 +1,4 @@
-"""Percolation of the cross-link graph in the periodic cube (MODEL.md sections 1, 5).
+"""Percolation of the cross-link graph in the periodic cube (docs/model.md sections 1, 5).
 
 The link graph has the fibres as vertices and the links as edges.  A link
 ``k = (i, j, n)`` joins fibre ``i`` to the periodic image ``n`` of fibre ``j``
@@ -100,7 +100,7 @@ class PercolationResult:
 
     @property
     def percolates_all(self) -> bool:
-        """True when the graph wraps along x, y and z (MODEL.md construction criterion)."""
+        """True when the graph wraps along x, y and z (docs/model.md section 5)."""
         return bool(np.all(self.wraps))
 
 

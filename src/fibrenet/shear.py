@@ -1,13 +1,13 @@
 """One oscillatory-shear run of a cross-linked network (``fibrenet shear``).
 
-Network file in, stress time series out (MODEL.md sections 5-8):
+Network file in, stress time series out (docs/model.md sections 5-8):
 
 * flow along x, y or z is one code path: the network is relabelled
   cyclically so the solver always shears "flow x, gradient y"
   (y: (x,y,z) -> (y,z,x); z: (x,y,z) -> (z,x,y)), and the stress tensor and
   positions are relabelled back on the way out;
-* cross-linkers (explicit springs) and sterics enter as external nodal
-  forces evaluated at the start of each step;
+* cross-linkers and sterics enter the step explicitly or implicitly
+  (`Simulation`, docs/numerics.md);
 * the run checkpoints every ``checkpoint_interval`` seconds of wall time
   (atomically) and resumes from the checkpoint when restarted with the same
   configuration; the final dataset is written atomically.
@@ -69,8 +69,8 @@ class ShearConfig:
         or "explicit" (see `fibrenet.Sterics`).
     relax_time : float
         Time at zero strain (no flow, links and sterics as in the run) before
-        the shear starts: removes the overlaps and the residual stress a
-        frozen Brownian network carries (BENCHMARKS.md 3f).  0: none.
+        the shear starts: with sterics it removes overlaps, not the prestress
+        a frozen Brownian network carries (docs/decisions.md D19).  0: none.
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
@@ -79,7 +79,7 @@ class ShearConfig:
         Implicitness of the ``crank_nicolson`` (theta-method) step, in
         [0.5, 1): 0.5 is Crank-Nicolson proper (second order, not L-stable:
         measured unstable on Brownian-built networks), 0.6 damps the stiff
-        bending modes (see BENCHMARKS.md section 3).
+        bending modes (see docs/decisions.md D10).
     implicit_tension : bool
         Implicit geometric stiffness of fibre tension (see ``Simulation``);
         False only to reproduce the older, conditionally stable treatment.

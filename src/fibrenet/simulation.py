@@ -82,7 +82,7 @@ class Mobility:
 
 @dataclass(frozen=True)
 class Sterics:
-    """Steric repulsion between fibres (MODEL.md section 6; `core.sterics`).
+    """Steric repulsion between fibres (docs/model.md section 6; `core.sterics`).
 
     Parameters
     ----------
@@ -93,7 +93,7 @@ class Sterics:
     scheme : {"implicit", "explicit"}
         ``"explicit"``: the forces at the assembly configuration, like any
         external force (stable only for ``dt`` below about ``0.02 / eps0 x
-        2e-3`` at a = 0.008, BENCHMARKS.md 3c).  ``"implicit"``: the same
+        2e-3`` at a = 0.008, docs/decisions.md D17).  ``"implicit"``: the same
         forces plus, for every contact (`core.sterics.StericContacts`), the
         linearised change of the contact force with the step's motion, in
         the coupled solve with the implicit links: a contact acts like a
@@ -109,7 +109,7 @@ class Sterics:
         of Crank-Nicolson; the same as X^n for backward Euler).  The
         extrapolation overshoots into stiff contacts: with BDF2 at dt = 2e-3
         and eps0 = 10 "assembly" let fibres come within 0.02 a, "current"
-        kept them about 2 a apart (BENCHMARKS.md 3f).  Both are consistent;
+        kept them about 2 a apart (docs/decisions.md D18).  Both are consistent;
         "current" is first order in the steric force's Hessian error.
     skin : float
         Reach of the steric pair list beyond the cut-off, in units of delta
@@ -266,7 +266,7 @@ class Simulation:
         i.e. the great-circle extrapolation to O(dt^3)); the shear rate is the
         BDF2 difference of the strain, so affine motion is exact.  The first
         step (no history) is backward Euler.  Stress is reported at the end
-        of the step.  Measured (BENCHMARKS.md section 3d): second order, 7x
+        of the step.  Measured (docs/validation.md): second order, 7x
         more accurate than backward Euler at dt = 1e-3 on a smooth random
         network, 12x at dt = 2e-4 on a Brownian-built one; stable there only
         with ``implicit_tension`` (without it a period-2 tangent oscillation
@@ -290,7 +290,7 @@ class Simulation:
         the stiff bending modes: measured to crumple the rough fibres of a
         Brownian-built network at gamma_0 = 1 (dt = 1e-3 and 5e-4).  0.6
         damps them (``|R_inf| = 2/3``) at a first-order error about 5x
-        smaller than backward Euler's (BENCHMARKS.md section 3).
+        smaller than backward Euler's (docs/decisions.md D10).
     """
 
     def __init__(self, positions, *, radius: float, bending_stiffness, dt: float,
@@ -452,7 +452,7 @@ class Simulation:
         self.link_scheme = scheme
         self.solver_max_iter = int(max_iter)
         if rtol is None:
-            # measured (BENCHMARKS.md s.3e): at dt = 2e-3, rtol 1e-4 moves G''_1 by
+            # measured (docs/decisions.md D11): at dt = 2e-3, rtol 1e-4 moves G''_1 by
             # 7e-6 against a BDF2 time error of 3e-3; 25 dt^2 keeps that ratio
             rtol = min(1e-4, max(1e-12, 25.0 * self.dt ** 2))
         if not (math.isfinite(rtol) and rtol > 0):
@@ -712,7 +712,7 @@ class Simulation:
         # direction only.  The full PSD sum also stiffens the tangential
         # directions (sliding of a crossing), where the true force has no
         # such stiffness; measured to freeze crossings and inflate the stress
-        # 10x at eps0 = 10 (BENCHMARKS.md 3f)
+        # 10x at eps0 = 10 (docs/decisions.md D17)
         fn = np.linalg.norm(con.force, axis=1)
         n = con.force / np.where(fn > 0, fn, 1.0)[:, None]
         k_n = np.einsum("la,lab,lb->l", n, con.hess, n)

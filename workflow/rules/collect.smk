@@ -1,5 +1,5 @@
 # Stack the runs into one dataset (dims variant, amplitude, direction, seed,
-# time) and analyse it (Fourier / LAOS metrics, MODEL.md s.10).
+# time) and analyse it (Fourier / LAOS metrics, docs/model.md section 10).
 # Two run sets: the 90-run matrix under results/, the amplitude sweep under
 # results/sweep/ (rules collect_sweep, analyse_sweep).
 

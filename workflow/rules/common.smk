@@ -1,8 +1,5 @@
 # Shared settings and helper functions (included first by the Snakefile).
 
-import os
-import sys
-
 # Every rule writes its log under logs/ and its benchmark (wall time, memory)
 # under results/benchmarks/ (top-level benchmarks/ holds the benchmark scripts).
 LOGS = "logs"
@@ -87,19 +84,6 @@ def steric_args():
 
 
 def figure_module(name):
-    """The figure's plotting module, once it exists (modules land separately).
-
-    A module added later becomes an input then, which Snakemake's default
-    `input` rerun trigger picks up.
-    """
-    path = f"src/fibrenet/figures/fig{name}.py"
-    return [path] if os.path.exists(path) else []
-
-
-_missing = [n for n in FIGURE_DATA if not figure_module(n)]
-if _missing:
-    print(
-        "fibrenet workflow: figure modules not written yet (not tracked as inputs): "
-        + ", ".join(f"fig{n}.py" for n in _missing),
-        file=sys.stderr,
-    )
+    """The figure's plotting module, an input of its rule: editing it reruns
+    only that figure (Snakemake's default `input` rerun trigger)."""
+    return [f"src/fibrenet/figures/fig{name}.py"]

@@ -1,4 +1,4 @@
-# One constructed network per seed, shared by all variants (MODEL.md s.11).
+# One constructed network per seed, shared by all variants (docs/model.md section 11).
 
 
 rule network:

@@ -1,4 +1,4 @@
-"""Chebyshev discretisation of one fibre (MODEL.md section 2).
+"""Chebyshev discretisation of one fibre (docs/model.md section 2).
 
 A fibre of length ``l`` is described by N unit tangents ``tau_k`` on the
 type-1 Chebyshev nodes (no endpoints) and its midpoint ``X_mp``; positions

@@ -1,4 +1,4 @@
-"""Cross-linker springs between binding sites of different fibres (MODEL.md 5, 8).
+"""Cross-linker springs between binding sites of different fibres (docs/model.md sections 5, 8).
 
 A link k joins uniform binding site ``p`` of fibre ``i`` to site ``q`` of the
 periodic image ``n`` of fibre ``j``::

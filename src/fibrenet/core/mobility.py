@@ -1,4 +1,4 @@
-"""Slender-body mobility of one fibre (MODEL.md section 3).
+"""Slender-body mobility of one fibre (docs/model.md section 3).
 
 Keller-Rubinow slender-body theory,
 

@@ -1,4 +1,4 @@
-"""Lees-Edwards periodic geometry of the sheared cube (MODEL.md section 7).
+"""Lees-Edwards periodic geometry of the sheared cube (docs/model.md section 7).
 
 Convention (used by every module of fibrenet):
 

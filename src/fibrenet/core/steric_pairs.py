@@ -411,7 +411,7 @@ class StericPairList:
     -----
     A list with a skin costs more to search and to sum than one without, and
     pays off only if it is reused.  At gamma_0 = 1 and dt = 2e-3 the fastest
-    fibres move non-affinely by about 2 a per step (BENCHMARKS.md 3g), and a
+    fibres move non-affinely by about 2 a per step (docs/decisions.md D20), and a
     2-delta list was re-searched at most steps, making the steric work 12%
     slower than a fresh search per step.  A skinned list costs about 1.5x a
     fresh search to build and 0.3x to reuse, so it pays off when reused

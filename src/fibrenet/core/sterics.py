@@ -1,4 +1,4 @@
-"""Steric repulsion between fibres (MODEL.md section 6).
+"""Steric repulsion between fibres (docs/model.md section 6).
 
 Energy, with ``Y = E_up X`` the upsampled centreline points of every fibre and
 ``w`` their Clenshaw-Curtis weights (which already carry the arc-length scale
@@ -11,18 +11,18 @@ Energy, with ``Y = E_up X`` the upsampled centreline points of every fibre and
                           - (r_c - r) g_c ]                                         (r < r_c)
     e(r) = 0                                                                          (r >= r_c)
 
-**erfc, not erf.**  The design note (MODEL.md 6) writes ``erf``; that grows
-with distance and would make fibres *attract*.  The repulsive, decaying
-kernel is ``erfc``.
+**erfc, not erf.**  An ``erf`` kernel grows with distance and would make
+fibres *attract*.  The repulsive, decaying kernel is ``erfc``
+(docs/decisions.md D15).
 
 **Truncation.**  Pairs are cut off at ``r_c = 4 delta`` with a *shifted
 force*: ``-e'(r) + e'(r_c)``, and the energy shifted to match
 (``e -> e - e(r_c) - (r - r_c) e'(r_c)``), so energy and force are both
 continuous at r_c.  The shifts are ``erfc(2 sqrt 2) = 6.3e-5`` of the
 contact value ``e(0)`` and ``exp(-8) = 3.4e-4`` of the largest force
-``(eps0/a^2) sqrt(2/pi) / delta``.  (Until session 5 only the energy was
-shifted; the force jump at r_c then made the time-step error of steric
-runs wobble as point pairs crossed the cut-off.)
+``(eps0/a^2) sqrt(2/pi) / delta``.  (With only the energy
+shifted, the force jump at r_c made the time-step error of steric runs
+wobble as point pairs crossed the cut-off.)
 
 Periodic images: a fibre interacts with every image of every *other* fibre,
 and also with the images ``n != 0`` of itself (a different physical fibre

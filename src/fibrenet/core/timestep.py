@@ -1,4 +1,4 @@
-"""Backward-Euler constrained step of many fibres at once (MODEL.md section 4).
+"""Backward-Euler constrained step of many fibres at once (docs/model.md section 4).
 
 Per fibre, with kinematic unknowns alpha = (Omega_k in the plane normal to
 tau_k, 2 per tangent; U_mp) and ``U = K alpha``:
@@ -7,7 +7,7 @@ tau_k, 2 per tangent; U_mp) and ``U = K alpha``:
 
 where ``N^-1 = W G^-1 W`` (Galerkin mobility, see ``mobility``) and
 ``L_b = -EI D2^T W D2`` the free-end bending force.  This is the Schur
-complement of the saddle-point system of MODEL.md on alpha: symmetric
+complement of the saddle-point system of docs/model.md on alpha: symmetric
 positive definite, solved by Cholesky.  The columns of K are separable,
 ``K[:, c] = chi[:, k_c] ⊗ v_c`` with v_c a unit normal of tau_k (or a
 Cartesian axis for the midpoint), which makes every product with K cheap.
@@ -408,7 +408,7 @@ def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     the left adds ``h T_k`` to the two diagonal entries of tangent k.  Left
     explicit (the default before), a tensioned fibre is a string whose
     transverse modes are integrated by forward Euler: measured unstable for
-    dt T > ~0.05 (BENCHMARKS.md section 3d).  T_k comes from ``lam`` (the
+    dt T > ~0.05 (docs/decisions.md D9).  T_k comes from ``lam`` (the
     previous step's constraint forces, (nf, N+1, 3)), an O(dt) lag.  Only
     tension is added (``max(T_k, 0)``): compression's negative stiffness is
     the physical buckling instability and stays explicit, as in the link

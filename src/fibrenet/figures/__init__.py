@@ -5,7 +5,7 @@ Each module exposes ``plot(runs, analysis, out)`` taking the datasets written
 by ``fibrenet collect`` (runs.nc) and ``fibrenet analyse`` (analysis.nc) and
 writing one figure file whose format follows the suffix of ``out`` (.png at
 150 dpi, or .pdf).  :func:`make_figure` opens the two files and writes the
-figure atomically.  See MODEL.md section 11 for what each figure shows.
+figure atomically.  See docs/model.md section 11 for what each figure shows.
 """
 
 from __future__ import annotations
