@@ -17,7 +17,7 @@ Without ``--network`` the network is ``random_network(300, link_cutoff=0.1,
 rest_length="initial", seed=1)``.  The acceptance study of docs/decisions.md
 D10 used the generated network, one process per amplitude::
 
-    fibrenet generate --seed 1 --out W/network.nc
+    fibrenet generate --seed 1 --n-tangent 12 --out W/network.nc
     NUMBA_NUM_THREADS=1 python benchmarks/implicit_study.py --workdir W \
         --network W/network.nc --amplitudes 1.0 --runs implicit:bdf2:1e-3 \
         implicit:backward_euler:1e-3 implicit:bdf2:2e-3 implicit:backward_euler:5e-4 \
