@@ -90,7 +90,10 @@ def test_bending_energy_of_circular_arc():
     tau = np.stack([np.cos(th), np.sin(th), 0 * th], axis=1)
     X = d.chi @ np.vstack([tau, np.zeros((1, 3))])
     energy = 0.5 * np.einsum("ja,jk,ka->", X, d.bending, X)
-    assert abs(energy - 0.5 * kappa ** 2) < 1e-10
+    # round-off bound of the quadratic form, eps ||D2^T W D2||_2 |X|^2 (3.6e-9 here): the
+    # error grows with N as round-off does (7e-12, 2e-10, 1e-9 at N = 12, 16, 20 on AMD)
+    bound = np.finfo(float).eps * np.linalg.norm(d.bending, 2) * np.sum(X ** 2)
+    assert abs(energy - 0.5 * kappa ** 2) < bound
 
 
 def test_interpolation_matrix_hits_nodes_exactly():
