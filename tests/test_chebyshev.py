@@ -1,4 +1,4 @@
-"""Discretisation: chi map, differentiation, resampling, quadrature (MODEL.md 2)."""
+"""Discretisation: chi map, differentiation, resampling, quadrature (docs/model.md section 2)."""
 
 import numpy as np
 import pytest
@@ -94,7 +94,7 @@ def test_bending_energy_of_circular_arc():
     # interpolation error is below 1e-14.  Round-off dominates: the quadratic
     # form of the ill-conditioned D2^T W D2 (entries up to 4e6) over 2(N+1)
     # terms errs by at most gamma_{2n} |X|^T |B| |X| / 2 (Higham, Accuracy and
-    # Stability, 3.1), about 4.5e-8 here; measured 2e-10 on AMD, 1e-11 on Intel.
+    # Stability, 3.1), about 4.5e-8 here (measured: 2.0e-10 on an AMD EPYC).
     n = X.shape[0]
     bound = 2 * n * np.finfo(float).eps * 0.5 * np.einsum(
         "ja,jk,ka->", np.abs(X), np.abs(d.bending), np.abs(X))

@@ -223,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default="backward_euler",
                    help="first- or second-order time stepping (bdf2: second order, L-stable, "
                         "for implicit links; crank_nicolson: second order but crumples "
-                        "Brownian-built networks; BENCHMARKS.md section 3d)")
+                        "Brownian-built networks; docs/decisions.md D10)")
     s.add_argument("--solver-rtol", type=float, default=None,
                    help="relative residual of the implicit-link PCG (default 25 dt^2, clipped "
                         "to [1e-12, 1e-4])")
