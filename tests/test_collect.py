@@ -69,6 +69,7 @@ def test_collect_rejects_unlabelled_run(tmp_path):
     net = random_network(4, n_tangent=6, seed=1, link_cutoff=0.3)
     net.save(tmp_path / "net.nc")
     run_shear(tmp_path / "net.nc", tmp_path / "r.nc",
-              ShearConfig(amplitude=0.1, cycles=0.1, dt=1e-2, samples_per_cycle=10))
+              ShearConfig(amplitude=0.1, cycles=0.1, dt=1e-2, samples_per_cycle=10,
+                          link_scheme="implicit"))
     with pytest.raises(ValueError, match="variant"):
         collect_runs([tmp_path / "r.nc"])

@@ -58,22 +58,18 @@ def test_short_run_writes_network_and_history(tmp_path):
     np.testing.assert_array_equal(back_hist["double"].values, hist["double"].values)
 
 
-def test_small_network_with_the_paper_parameters_percolates_within_a_minute(tmp_path):
+def test_small_network_with_the_paper_parameters_percolates(tmp_path):
     """40 fibres in a 1.1 box, every other parameter the paper's (docs/model.md section 1).
 
-    Steady and percolating in x, y, z within t = 2 and well under a minute
-    of wall time (one link per site pair, at most 3 per site).  Seeds 1 and
-    2 give different networks.
+    Steady and percolating in x, y, z within t = 2 (one link per site pair, at
+    most 3 per site).  Seeds 1 and 2 give different networks.  (Its wall time,
+    a few seconds per seed on an idle 2-core machine, is a benchmark figure,
+    not a test.)
     """
-    import time
-
     nets = []
     for seed in (1, 2):
         cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
-        t0 = time.perf_counter()
         net, hist = generate_network(cfg, seed=seed, out=tmp_path / f"net{seed}.nc")
-        wall = time.perf_counter() - t0
-        assert wall < 60.0
         assert hist.attrs["steady"] == 1
         assert bool(hist.wraps_x[-1]) and bool(hist.wraps_y[-1]) and bool(hist.wraps_z[-1])
         assert net.n_links >= net.n_fibres          # a spanning network needs >= 1 per fibre

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fibrenet.io import atomic_path, atomic_savez, atomic_write_dataset
+from fibrenet.io import OutputError, atomic_path, atomic_savez, atomic_write_dataset
 
 
 def _mode(path):
@@ -27,7 +27,9 @@ def test_outputs_get_the_umask_mode_not_mkstemps_0600(tmp_path):
 
 def test_a_failed_write_leaves_nothing(tmp_path):
     target = tmp_path / "out.csv"
-    with pytest.raises(RuntimeError):
+    # a RuntimeError is what netCDF4 raises when a write fails: it comes back
+    # as an OutputError naming the file
+    with pytest.raises(OutputError, match="out.csv"):
         with atomic_path(target) as tmp:
             with open(tmp, "w") as fh:
                 fh.write("half a table")

@@ -40,8 +40,12 @@ def test_save_load_round_trip_is_exact(tmp_path):
     net.positions[0, 0, 0] = np.nextafter(0.1, 1.0)
     path = tmp_path / "net.nc"
     net.save(path)
-    back = Network.load(path)
+    # the edits above make the network unphysical on purpose (a link far from its
+    # sites, a bent fibre): read it back without the physical checks
+    back = Network.load(path, check_physical=False)
     assert_same_network(net, back)
+    with pytest.raises(ValueError, match="not inextensible|box/2"):
+        Network.load(path)
     # the file is what docs/formats.md says it is
     with xr.open_dataset(path) as ds:
         assert ds.attrs["format"] == FORMAT_NAME and ds.attrs["format_version"] == FORMAT_VERSION

@@ -158,8 +158,16 @@ _UNITS = ("Units: fibre length l = 1, shear period 1/f = 1, viscosity mu = 1 (le
           "times in 1/f, EI and energies in mu f l^3, K_c in mu f l, stress in mu f).")
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (``fibrenet shear: error: ...``), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} "
+                     f"(see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fibrenet", formatter_class=_Formatter,
         description="Cross-linked semiflexible fibre networks in viscous oscillatory shear. "
                     + _UNITS, epilog=_exit_code_text())
@@ -353,13 +361,18 @@ def _classify(exc: BaseException) -> tuple[int, str]:
 
 
 def main(argv=None) -> int:
+    from .interrupts import Interrupted
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:              # usage errors (2), --help and --version (0)
+        return int(exc.code or 0)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         return args.func(args)
-    except (Exception, KeyboardInterrupt) as exc:
+    except (Exception, KeyboardInterrupt, Interrupted) as exc:
         code, kind = _classify(exc)
         text = " ".join(str(exc).split()) or type(exc).__name__
         if code == 1:

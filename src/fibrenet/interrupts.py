@@ -25,8 +25,12 @@ _SIGNALS = (signal.SIGTERM, signal.SIGINT)
 _pending: list[int] = []
 
 
-class Interrupted(Exception):
-    """A run stopped by a signal after writing its checkpoint."""
+class Interrupted(BaseException):
+    """A run stopped by a signal after writing its checkpoint.
+
+    A `BaseException`, like `KeyboardInterrupt`, so that a script's
+    ``except Exception`` does not swallow a request to stop.
+    """
 
     def __init__(self, signum: int, message: str):
         self.signum = int(signum)

@@ -305,7 +305,7 @@ class Network:
         return xr.Dataset(data_vars=data_vars, attrs=gattrs)
 
     @classmethod
-    def from_dataset(cls, ds) -> "Network":
+    def from_dataset(cls, ds, check_physical: bool = True) -> "Network":
         """Build (and validate) a Network from a fibrenet-network Dataset.
 
         Parameters
@@ -355,7 +355,8 @@ class Network:
                 v = v.item()
             provenance[k] = v
         net = cls(**arrays, **scalars, attrs=provenance)
-        net.check_physical()
+        if check_physical:
+            net.check_physical()
         return net
 
     def save(self, path, groups: dict | None = None) -> None:
@@ -394,12 +395,15 @@ class Network:
                                                  for name in _VARIABLES}, groups=groups)
 
     @classmethod
-    def load(cls, path) -> "Network":
+    def load(cls, path, check_physical: bool = True) -> "Network":
         """Read and validate a network written by :meth:`save`.
 
         Parameters
         ----------
         path : str or os.PathLike
+        check_physical : bool
+            Also apply `check_physical` (default; off only to inspect a
+            broken file).
 
         Raises
         ------
@@ -425,7 +429,7 @@ class Network:
                 raise ValueError(f"network: {path!r} could not be read "
                                  f"({type(exc).__name__}: {exc})") from None
             try:
-                return cls.from_dataset(ds)
+                return cls.from_dataset(ds, check_physical=check_physical)
             except ValueError as exc:
                 raise ValueError(f"network {path!r}: {exc}") from None
 
