@@ -67,12 +67,19 @@ def _interrupt_after_start(argv, signum, marker, delay=1.0, timeout=300):
     return proc.wait(timeout=timeout), "".join(lines) + rest
 
 
-@pytest.mark.parametrize("signum,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_signal_checkpoints_and_the_rerun_is_bitwise_uninterrupted(net_path, tmp_path,
-                                                                   signum, code):
-    ref = tmp_path / "ref.nc"
+@pytest.fixture(scope="module")
+def reference_run(net_path):
+    """The uninterrupted run the interrupted ones must reproduce bitwise."""
+    ref = net_path.parent / "ref.nc"
     subprocess.run(FIBRENET + ["shear", str(net_path), "--out", str(ref), *SHEAR_ARGS],
                    check=True, env=_env(), capture_output=True)
+    return ref
+
+
+@pytest.mark.parametrize("signum,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signal_checkpoints_and_the_rerun_is_bitwise_uninterrupted(net_path, reference_run,
+                                                                   tmp_path, signum, code):
+    ref = reference_run
     out = tmp_path / "run.nc"
     status, err = _interrupt_after_start(["shear", str(net_path), "--out", str(out),
                                           *SHEAR_ARGS], signum, "from step 0")
