@@ -33,7 +33,7 @@ _RESERVED_ATTRS = ("format", "format_version", "box", "length", "radius",
 #: variable -> (dims, dtype kind, attrs)
 _LENGTH_UNITS = "1"
 _LENGTH_COMMENT = ("model length unit, the unit of the global attributes box, "
-                   "length and radius (MODEL.md: fibre length l = 1)")
+                   "length and radius (docs/model.md: fibre length l = 1)")
 _VARIABLES = {
     "positions": (("fibre", "node", "xyz"), "f", {
         "units": _LENGTH_UNITS,
