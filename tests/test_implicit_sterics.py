@@ -10,6 +10,7 @@ import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import steric_forces, steric_grid
 from fibrenet.network import random_network
+from fibrenet.simulation import FibreBlowUp
 
 A = 0.008
 # two straight fibres crossing at ~73 degrees, centrelines 0.5 a apart
@@ -49,10 +50,15 @@ def test_implicit_sterics_are_first_order_towards_the_explicit_reference():
 @pytest.mark.parametrize("eps0", [1.0, 10.0])
 def test_implicit_contacts_are_stable_where_explicit_sterics_overshoot(eps0):
     """dt = 1e-3, 0.5 a apart: explicit sterics throw the fibres beyond the cut-off
-    (4 a) in one step; the implicit contacts separate them monotonically
-    and stop inside the range."""
-    _, g_exp = _relax("explicit", 1e-3, t_end=0.01, eps0=eps0)
-    assert not np.isfinite(g_exp[1])              # no pair left within r_c after step 2
+    (4 a) in one step (at eps0 = 10 so far, 2.6 fibre lengths, that the
+    divergence guard rejects the step); the implicit contacts separate them
+    monotonically and stop inside the range."""
+    if eps0 >= 10.0:
+        with pytest.raises(FibreBlowUp, match="off the affine flow"):
+            _relax("explicit", 1e-3, t_end=0.01, eps0=eps0)
+    else:
+        _, g_exp = _relax("explicit", 1e-3, t_end=0.01, eps0=eps0)
+        assert not np.isfinite(g_exp[1])          # no pair left within r_c after step 2
     _, g_imp = _relax("implicit", 1e-3, t_end=0.02, eps0=eps0)
     assert np.all(np.isfinite(g_imp))
     # strictly separating until 3.5 a; then the closest *grid* points jitter
