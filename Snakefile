@@ -34,8 +34,8 @@ include: "workflow/rules/figures.smk"
 rule all:
     default_target: True
     input:
-        "results/metrics.csv",
-        expand("results/figures/fig{name}.{ext}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
+        f"{OUT}/metrics.csv",
+        expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
 
 
 rule runs:
@@ -47,4 +47,4 @@ rule runs:
 rule sweep:
     """The strain-amplitude sweep and its figure."""
     input:
-        expand("results/figures/fig{name}.{ext}", name=SWEEP_FIGURES, ext=["png", "pdf"]),
+        expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=SWEEP_FIGURES, ext=["png", "pdf"]),

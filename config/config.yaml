@@ -4,6 +4,12 @@
 
 seeds: [1, 2, 3]
 
+# Output folders: every network, run, dataset, figure and benchmark goes under
+# `results`, every rule log under `logs` (config/smoke.yaml uses results/smoke
+# and logs/smoke, so that the smoke run never mixes with the full matrix).
+results: results
+logs: logs
+
 # Network construction.
 network:
   # "generate": Brownian construction with dynamic cross-linking (MODEL.md s.1);

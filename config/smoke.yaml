@@ -3,6 +3,8 @@
 # Layered on config/config.yaml (keys given here override it):
 #   snakemake --configfile config/smoke.yaml --cores 2
 seeds: [1]
+results: results/smoke   # never where the full matrix's results go
+logs: logs/smoke
 network:
   # random until the Brownian builder (fibrenet generate) lands
   builder: random

@@ -1,11 +1,11 @@
 # Stack the runs into one dataset (dims variant, amplitude, direction, seed,
 # time) and analyse it (Fourier / LAOS metrics, MODEL.md s.10).
-# Two run sets: the 90-run matrix under results/, the amplitude sweep under
-# results/sweep/ (rules collect_sweep, analyse_sweep).
+# Two run sets: the 90-run matrix under <results>/, the amplitude sweep under
+# <results>/sweep/ (rules collect_sweep, analyse_sweep).
 
 RUN_SETS = {
-    "": ("results/", MATRIX_RUNS),
-    "_sweep": ("results/sweep/", SWEEP_RUNS),
+    "": (f"{OUT}/", MATRIX_RUNS),
+    "_sweep": (f"{OUT}/sweep/", SWEEP_RUNS),
 }
 
 for _suffix, (_prefix, _runs) in RUN_SETS.items():

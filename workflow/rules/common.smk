@@ -3,10 +3,14 @@
 import os
 import sys
 
-# Every rule writes its log under logs/ and its benchmark (wall time, memory)
-# under results/benchmarks/ (top-level benchmarks/ holds the benchmark scripts).
-LOGS = "logs"
-BENCH = "results/benchmarks"
+# Every output goes under the folder `results` of the config ("results" for
+# the full matrix, "results/smoke" for config/smoke.yaml, so that a smoke run
+# never leaves data where the full figures go). Every rule writes its log under
+# `logs` and its benchmark (wall time, memory) under <results>/benchmarks/
+# (top-level benchmarks/ holds the benchmark scripts).
+OUT = str(config.get("results", "results")).rstrip("/")
+LOGS = str(config.get("logs", "logs")).rstrip("/")
+BENCH = f"{OUT}/benchmarks"
 
 SEEDS = [int(s) for s in config["seeds"]]
 VARIANTS = list(config["variants"])
@@ -21,7 +25,7 @@ if SWEEP["variant"] not in config["variants"]:
         f"the variants {VARIANTS}"
     )
 
-RUN = "results/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
+RUN = OUT + "/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
 MATRIX_RUNS = expand(
     RUN, variant=VARIANTS, amplitude=AMPLITUDES, direction=DIRECTIONS, seed=SEEDS
 )
@@ -36,8 +40,8 @@ SWEEP_RUNS = expand(
 MATRIX_FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism"]
 SWEEP_FIGURES = ["sweep"]
 # figure name -> folder holding the runs.nc / analysis.nc it plots
-FIGURE_DATA = {name: "results/" for name in MATRIX_FIGURES}
-FIGURE_DATA.update({name: "results/sweep/" for name in SWEEP_FIGURES})
+FIGURE_DATA = {name: f"{OUT}/" for name in MATRIX_FIGURES}
+FIGURE_DATA.update({name: f"{OUT}/sweep/" for name in SWEEP_FIGURES})
 
 
 def threads_for(step):

@@ -15,11 +15,11 @@ for _name, _data in FIGURE_DATA.items():
             module=figure_module(_name),
         output:
             png=report(
-                f"results/figures/fig{_name}.png",
+                f"{OUT}/figures/fig{_name}.png",
                 caption=f"../report/fig{_name}.rst",
                 category="Figures",
             ),
-            pdf=f"results/figures/fig{_name}.pdf",
+            pdf=f"{OUT}/figures/fig{_name}.pdf",
         params:
             name=_name,
         log:

@@ -3,7 +3,7 @@
 
 rule network:
     output:
-        "results/networks/seed{seed}.nc",
+        OUT + "/networks/seed{seed}.nc",
     params:
         command=network_command,
     log:

@@ -3,7 +3,7 @@
 
 rule shear:
     input:
-        network="results/networks/seed{seed}.nc",
+        network=OUT + "/networks/seed{seed}.nc",
     output:
         RUN,
     params:

@@ -16,6 +16,15 @@ definitions:
   threads: {type: integer, minimum: 1}
 
 properties:
+  results:
+    type: string
+    default: results
+    description: folder for every output (networks, runs, datasets, figures, benchmarks)
+  logs:
+    type: string
+    default: logs
+    description: folder for the rule logs
+
   seeds:
     type: array
     minItems: 1
