@@ -60,6 +60,10 @@ def network_command(wildcards):
         f"{command} --seed {wildcards.seed} --n-fibres {net['n_fibres']} "
         f"--box {net['box']} --n-tangent {net['n_tangent']}"
     )
+    if "radius" in net:
+        args += f" --radius {net['radius']}"
+    if command == "random-network" and "link_cutoff" in net:
+        args += f" --link-cutoff {net['link_cutoff']}"
     if command == "generate":
         args += (
             f" --site-model {net.get('site_model', 'one_link_per_pair')}"

@@ -40,6 +40,8 @@ properties:
       n_fibres: {type: integer, minimum: 2}
       box: {$ref: "#/definitions/positive_number"}
       n_tangent: {type: integer, minimum: 2, description: "N, tangent Chebyshev points"}
+      radius: {$ref: "#/definitions/positive_number", description: "fibre radius a (default 0.008)"}
+      link_cutoff: {$ref: "#/definitions/positive_number", description: "random builder only: largest distance of two linked sites (default 0.06)"}
       site_model: {type: string, enum: [one_link_per_site, one_link_per_pair, exclusive], default: one_link_per_pair}
       max_links_per_site: {type: integer, minimum: 0, default: 3, description: "0: unlimited (one_link_per_pair only)"}
     required: [builder, n_fibres, box, n_tangent]
