@@ -35,6 +35,7 @@ rule all:
     default_target: True
     input:
         f"{OUT}/metrics.csv",
+        f"{OUT}/config.yaml",
         expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
 
 

@@ -5,12 +5,17 @@ dataset with dims (variant, amplitude, direction, seed, time, ...), the
 stress rotated into the flow / gradient / vorticity frame of each run so
 that runs in x, y and z are directly comparable, and the initial networks.
 ``analyse_collection`` adds the paper's "hypothesised" double networks and
-applies ``fibrenet.analysis`` to every run.
+applies ``fibrenet.analysis`` to every run.  Both datasets carry, per run,
+what it came from (run id, code revision, EI per subnetwork, dt, time and
+link schemes, N, sterics) and a ``kind`` per variant (``run`` or
+``hypothesised``); ``metrics_table`` turns them into one row per run.
 """
 
 from __future__ import annotations
 
+import json
 import logging
+import time as _time
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +25,9 @@ import xarray as xr
 from .analysis import analyse_run, hypothesised_double
 from .provenance import provenance
 from .shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
+from .units import scaled, to_cf, unit_label
 
-__all__ = ["collect_runs", "analyse_collection", "metrics_table", "HYPOTHESISED"]
+__all__ = ["collect_runs", "analyse_collection", "metrics_table", "HYPOTHESISED", "RUN_FIELDS"]
 
 log = logging.getLogger(__name__)
 
@@ -29,6 +35,39 @@ log = logging.getLogger(__name__)
 HYPOTHESISED = {"hypothesised_10_2": ("single_lp10", "single_lp2"),
                 "hypothesised_10_5": ("single_lp10", "single_lp5")}
 FRAME = ["f", "g", "v"]
+RUN_DIMS = ("variant", "amplitude", "direction", "seed")
+
+#: per-run description: name -> (ShearConfig field or run attribute, fill value, attrs)
+RUN_FIELDS = {
+    "run_id": ("run_id", "", {"long_name": "run id (hash of network and shear configuration)"}),
+    "run_git_revision": ("git_revision", "", {"long_name": "fibrenet git revision of the run"}),
+    "dt": ("dt", np.nan, {"long_name": "time step", **scaled("1/f")}),
+    "time_scheme": ("time_scheme", "", {"long_name": "time-integration scheme"}),
+    "link_scheme": ("link_scheme", "", {"long_name": "cross-linker scheme"}),
+    "sterics": ("sterics", -1, {"long_name": "steric repulsion on (1) or off (0)",
+                                "units": "1"}),
+    "crosslink_stiffness": ("crosslink_stiffness", np.nan,
+                            {"long_name": "cross-linker stiffness K_c (model units)"}),
+    "cycles": ("cycles", np.nan, {"long_name": "oscillation cycles run", "units": "1"}),
+    "n_tangent": ("n_tangent", -1, {"long_name": "N, tangent Chebyshev points per fibre",
+                                    "units": "1"}),
+    "n_fibres": ("n_fibres", -1, {"long_name": "fibres in the network", "units": "1"}),
+    "n_links": ("n_links", -1, {"long_name": "cross-links in the network", "units": "1"}),
+}
+
+
+def _run_description(ds: xr.Dataset) -> dict:
+    """The RUN_FIELDS values and EI per subnetwork of one run file."""
+    cfg = json.loads(ds.attrs.get("config", "{}"))
+    values = {}
+    for name, (key, fill, _) in RUN_FIELDS.items():
+        value = cfg.get(key, ds.attrs.get(key, fill))
+        if name == "n_tangent" and "final_positions" in ds:
+            value = ds.sizes["node"] - 1
+        values[name] = int(value) if isinstance(value, bool) else value
+    ei = cfg.get("bending_stiffness", [])
+    values["ei"] = [float(e) for e in (ei if isinstance(ei, (list, tuple)) else [ei])]
+    return values
 
 
 def _run_key(ds: xr.Dataset, path) -> tuple:
@@ -40,7 +79,7 @@ def _run_key(ds: xr.Dataset, path) -> tuple:
             int(ds.attrs["seed"]))
 
 
-def collect_runs(paths) -> xr.Dataset:
+def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
     """Stack shear-run files into one dataset.
 
     Parameters
@@ -48,6 +87,9 @@ def collect_runs(paths) -> xr.Dataset:
     paths : sequence of path
         Output files of ``fibrenet shear`` (each with attributes variant,
         amplitude, direction, seed); all must share one time axis.
+    workflow_config : dict, optional
+        The workflow configuration, recorded (as JSON) in the ``config``
+        attribute beside the list of run files.
 
     Returns
     -------
@@ -56,8 +98,12 @@ def collect_runs(paths) -> xr.Dataset:
         ``stress`` (..., time, group, mechanism, i, j) in the flow (f),
         gradient (g), vorticity (v) frame; ``strain`` (amplitude, time);
         ``network_positions`` (seed, fibre, node, xyz) and
-        ``network_groups`` (seed, fibre).  Absent combinations are NaN.
+        ``network_groups`` (seed, fibre); per run (variant, amplitude,
+        direction, seed) the ``RUN_FIELDS`` (run id, code revision, dt, ...;
+        empty string, NaN or -1 where a run is absent), ``ei`` (variant,
+        group) and ``kind`` (variant) = "run".  Absent combinations are NaN.
     """
+    wall0 = _time.perf_counter()
     paths = [Path(p) for p in paths]
     if not paths:
         raise ValueError("runs: no run files given")
@@ -85,8 +131,23 @@ def collect_runs(paths) -> xr.Dataset:
     shear = np.full(shape, np.nan)
     stress = np.full(shape + (n_groups, len(SHEAR_MECHANISMS), 3, 3), np.nan)
     networks = {}
+    described = {k: _run_description(ds) for k, ds in runs.items()}
+    table = {name: np.full(shape[:4], fill, dtype=object if isinstance(fill, str) else
+                           (float if isinstance(fill, float) else np.int64))
+             for name, (_, fill, _) in RUN_FIELDS.items()}
+    ei = np.full((len(variants), n_groups), np.nan)
     for (v, a, d, s), ds in runs.items():
         idx = (variants.index(v), amplitudes.index(a), directions.index(d), seeds.index(s))
+        desc = described[(v, a, d, s)]
+        for name in RUN_FIELDS:
+            table[name][idx] = desc[name]
+        e = np.resize(np.asarray(desc["ei"], float), n_groups) if desc["ei"] else np.nan
+        row = ei[variants.index(v)]
+        if np.isnan(row).all():
+            row[:] = e
+        elif not np.allclose(row, e, rtol=0, atol=0, equal_nan=True):
+            raise ValueError(f"runs: variant {v!r} has EI {row.tolist()} in one run and "
+                             f"{np.atleast_1d(e).tolist()} in another")
         shear[idx] = ds.shear_stress.values
         perm = list(DIRECTION_PERMUTATION[d])
         lab = ds.stress.transpose("time", "group", "mechanism", "row", "col").values
@@ -99,12 +160,12 @@ def collect_runs(paths) -> xr.Dataset:
         {
             "shear_stress": (("variant", "amplitude", "direction", "seed", "time"), shear,
                              {"long_name": "shear stress sigma[flow, gradient]",
-                              "units": "mu f"}),
+                              **scaled("mu f")}),
             "stress": (("variant", "amplitude", "direction", "seed", "time", "group",
                         "mechanism", "i", "j"), stress,
                        {"long_name": "network stress by subnetwork and mechanism in the "
                                      "flow (f), gradient (g), vorticity (v) frame",
-                        "units": "mu f"}),
+                        **scaled("mu f")}),
             "strain": (("amplitude", "time"), strain,
                        {"long_name": "shear strain g(t)", "units": "1"}),
         },
@@ -112,16 +173,30 @@ def collect_runs(paths) -> xr.Dataset:
                                                    {"long_name": "strain amplitude gamma_0",
                                                     "units": "1"}),
                 "direction": directions, "seed": seeds,
-                "time": ("time", time, {"long_name": "time", "units": "1/f"}),
+                "time": ("time", time, {"long_name": "time", **scaled("1/f")}),
                 "group": np.arange(n_groups), "mechanism": list(SHEAR_MECHANISMS),
                 "i": FRAME, "j": FRAME},
     )
+    for name, (_, _, attrs) in RUN_FIELDS.items():
+        out[name] = (RUN_DIMS, table[name], dict(attrs))
+    out["ei"] = (("variant", "group"), ei,
+                 {"long_name": "bending stiffness EI of each subnetwork (model units)"})
+    out["kind"] = ("variant", np.array(["run"] * len(variants), dtype=object),
+                   {"long_name": "run (simulated) or hypothesised (superposition of runs)"})
     out = out.merge(_network_arrays(networks, seeds))
     some = next(iter(runs.values()))
-    out.attrs.update(provenance(config={"runs": [str(p) for p in paths]}))
+    revisions = sorted({str(r.attrs.get("git_revision", "unknown")) for r in runs.values()})
+    config = {"runs": [str(p) for p in paths]}
+    if workflow_config is not None:
+        config["workflow"] = workflow_config
+    out.attrs.update(provenance(config=config))
     out.attrs.update({"title": "fibrenet shear runs", "frequency": float(some.attrs["frequency"]),
                       "box": float(some.attrs.get("box", np.nan)),
-                      "run_git_revision": str(some.attrs.get("git_revision", "unknown"))})
+                      "run_git_revision": ", ".join(revisions)})
+    log.info("collected %d runs (%d variants x %d amplitudes x %d directions x %d seeds, "
+             "%d of %d combinations present), %d samples each, in %.1f s",
+             len(runs), len(variants), len(amplitudes), len(directions), len(seeds),
+             len(runs), int(np.prod(shape[:4])), time.size, _time.perf_counter() - wall0)
     return out
 
 
@@ -149,7 +224,7 @@ def _network_arrays(networks: dict, seeds: list) -> xr.Dataset:
     return xr.Dataset({
         "network_positions": (("seed", "fibre", "node", "xyz"), pos,
                               {"long_name": "initial network node positions (unwrapped)",
-                               "units": "l"}),
+                               **scaled("l")}),
         "network_groups": (("seed", "fibre"), grp,
                            {"long_name": "subnetwork label (-1: no fibre)", "units": "1"}),
     }, coords={"seed": seeds, "xyz": ["x", "y", "z"]})
@@ -164,7 +239,13 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     (sigma_single_a + sigma_single_b) / 2 on the same seed, direction and
     amplitude, when both singles are present.  N1 and N2 are the means of
     sigma_ff - sigma_gg and sigma_gg - sigma_vv over the analysed cycles.
+
+    The per-run description of ``runs`` (``RUN_FIELDS``, ``ei``, ``kind``)
+    is carried over; a hypothesised variant has ``kind`` "hypothesised",
+    ``ei`` = (EI of single a, EI of single b) (the double network it stands
+    for), ``run_id`` "<id a>+<id b>" and the other fields of single a.
     """
+    wall0 = _time.perf_counter()
     freq = float(runs.attrs.get("frequency", 1.0))
     t = runs.time.values
     dt = t[1] - t[0]
@@ -180,16 +261,20 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     runs = runs.assign_coords(variant=np.array(runs.variant.values, dtype=object))
     shear = runs.shear_stress
     total = runs.stress.sum(("group", "mechanism"), skipna=False)
-    extra_s, extra_t = [], []
+    described = [n for n in (*RUN_FIELDS, "ei", "kind") if n in runs]
+    info = runs[described]
+    extra_s, extra_t, extra_i = [], [], []
     for name, (a, b) in HYPOTHESISED.items():
         if a in runs.variant.values and b in runs.variant.values:
             extra_s.append(hypothesised_double(shear.sel(variant=a), shear.sel(variant=b))
                            .expand_dims(variant=[name]))
             extra_t.append(hypothesised_double(total.sel(variant=a), total.sel(variant=b))
                            .expand_dims(variant=[name]))
+            extra_i.append(_hypothesised_description(info, a, b).expand_dims(variant=[name]))
     if extra_s:
         shear = xr.concat([shear] + extra_s, dim="variant")
         total = xr.concat([total] + extra_t, dim="variant")
+        info = xr.concat([info] + extra_i, dim="variant", data_vars="all")
     parts = []
     for amp in shear.amplitude.values:
         sub = xr.Dataset({"shear_stress": shear.sel(amplitude=amp, drop=True)},
@@ -202,18 +287,71 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     n2 = (total.sel(i="g", j="g") - total.sel(i="v", j="v")).isel(time=last).mean("time")
     out["N1"] = n1.drop_vars(["i", "j"], errors="ignore").assign_attrs(
         long_name="first normal stress difference sigma_ff - sigma_gg, cycle mean",
-        units="mu f")
+        **scaled("mu f"))
     out["N2"] = n2.drop_vars(["i", "j"], errors="ignore").assign_attrs(
         long_name="second normal stress difference sigma_gg - sigma_vv, cycle mean",
-        units="mu f")
+        **scaled("mu f"))
     out = out.transpose("variant", "amplitude", "direction", "seed", ...)
-    out.attrs.update(provenance(config={"n_cycles": use, "n_modes": n_modes}))
-    out.attrs.update({"title": "fibrenet analysis", "n_cycles": use, "frequency": freq})
+    for name in described:
+        out[name] = info[name].reindex_like(out[name] if name in out else info[name])
+    out = to_cf(out)
+    source = json.loads(runs.attrs.get("config", "{}"))
+    out.attrs.update(provenance(config={"n_cycles": use, "n_modes": n_modes,
+                                        "runs_config": source}))
+    out.attrs.update({"title": "fibrenet analysis", "n_cycles": use, "frequency": freq,
+                      "run_git_revision": runs.attrs.get("run_git_revision", "unknown")})
+    log.info("analysed %d variants (%d hypothesised) x %d amplitudes x %d directions x "
+             "%d seeds over the last %d cycle(s), %d modes, in %.1f s",
+             out.sizes["variant"], len(extra_s), out.sizes["amplitude"],
+             out.sizes["direction"], out.sizes["seed"], use, n_modes,
+             _time.perf_counter() - wall0)
     return out
 
 
+def _hypothesised_description(info: xr.Dataset, a: str, b: str) -> xr.Dataset:
+    """Per-run description of the superposition of singles ``a`` and ``b``."""
+    ia, ib = info.sel(variant=a, drop=True), info.sel(variant=b, drop=True)
+    out = ia.copy(deep=True)
+    if "run_id" in out:
+        ids = np.char.add(np.char.add(ia.run_id.values.astype(str), "+"),
+                          ib.run_id.values.astype(str))
+        ids[(ia.run_id.values == "") | (ib.run_id.values == "")] = ""
+        out["run_id"] = (ia.run_id.dims, ids.astype(object), ia.run_id.attrs)
+    if "ei" in out:
+        out["ei"] = ("group", np.array([float(ia.ei[0]), float(ib.ei[0])])[
+            np.minimum(np.arange(ia.sizes["group"]), 1)], ia.ei.attrs)
+    if "kind" in out:
+        out["kind"] = ((), "hypothesised", ia.kind.attrs)
+    return out
+
+
+#: per-run columns of the metrics table, in order, before the metrics
+_ID_COLUMNS = ("kind", "run_id", "variant", "amplitude", "direction", "seed")
+
+
 def metrics_table(analysis: xr.Dataset) -> pd.DataFrame:
-    """Tidy table of the scalar metrics: one row per (variant, amplitude, direction, seed)."""
-    scalars = [n for n, v in analysis.data_vars.items() if "mode" not in v.dims]
-    df = analysis[scalars].to_dataframe().reset_index()
-    return df.dropna(how="all", subset=scalars)
+    """One row per run (variant, amplitude, direction, seed), simulated or hypothesised.
+
+    Columns: ``kind`` (run / hypothesised), ``run_id``, the run's
+    coordinates, ``ei_<group>`` (EI per subnetwork), the other ``RUN_FIELDS``
+    (dt, schemes, N, ...), then every scalar metric.  A column measured in a
+    model unit names it in brackets (``G1_storage [mu f]``, ``dt [1/f]``); the
+    others are dimensionless or labels.  Rows of absent runs are dropped.
+    """
+    metrics = [n for n, v in analysis.data_vars.items()
+               if "mode" not in v.dims and n not in RUN_FIELDS and n not in ("ei", "kind")
+               and set(v.dims) == set(RUN_DIMS)]
+    ref = analysis[metrics[0]]
+    per_run = [n for n in (*RUN_FIELDS, "kind") if n in analysis]
+    table = xr.Dataset({n: analysis[n] for n in metrics}
+                       | {n: analysis[n].broadcast_like(ref) for n in per_run})
+    for g in range(analysis.sizes.get("group", 0) if "ei" in analysis else 0):
+        table[f"ei_{g}"] = analysis.ei.isel(group=g, drop=True).broadcast_like(ref)
+    df = table.transpose(*RUN_DIMS).to_dataframe().reset_index()
+    df = df.dropna(how="all", subset=metrics)
+    first = [c for c in _ID_COLUMNS if c in df]
+    ei_cols = [c for c in df if c.startswith("ei_")]
+    fields = [c for c in RUN_FIELDS if c in df and c != "run_id"]
+    df = df[first + ei_cols + fields + metrics]
+    units = {n: unit_label(analysis[n].attrs) for n in fields + metrics}
+    return df.rename(columns={n: f"{n} [{u}]" for n, u in units.items() if u})

@@ -10,6 +10,22 @@ from pathlib import Path
 
 from . import __version__
 
+#: the packages whose versions can change a number fibrenet writes
+DEPENDENCIES = ("numpy", "scipy", "numba", "llvmlite", "xarray", "netCDF4", "pandas")
+
+
+def dependency_versions() -> str:
+    """'numpy 2.1.3, scipy 1.14.1, ...' for the installed DEPENDENCIES."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = []
+    for name in DEPENDENCIES:
+        try:
+            out.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            out.append(f"{name} absent")
+    return ", ".join(out)
+
 
 def git_revision() -> str:
     """Git revision of the fibrenet source tree ('unknown' outside a checkout).
@@ -29,12 +45,15 @@ def git_revision() -> str:
 
 
 def provenance(config: dict | None = None, seed: int | None = None) -> dict:
-    """Attributes for a netCDF file: version, git revision, config, seed, host, time."""
+    """Attributes for a netCDF file: CF conventions, version, git revision, config,
+    seed, host, time."""
     attrs = {
+        "Conventions": "CF-1.8",
         "fibrenet_version": __version__,
         "git_revision": git_revision(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "python": platform.python_version(),
+        "dependencies": dependency_versions(),
         "host": platform.node(),
     }
     if config is not None:

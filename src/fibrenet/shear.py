@@ -370,23 +370,23 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
     ds = xr.Dataset(
         {
             "strain": ("time", strain, {"long_name": "shear strain g(t)", "units": "1"}),
-            "strain_rate": ("time", rate, {"long_name": "shear rate dg/dt", "units": "f"}),
+            "strain_rate": ("time", rate, {"long_name": "shear rate dg/dt", "units": "1", "rate_scale": "f"}),
             "stress": (("time", "group", "mechanism", "row", "col"), stress_lab,
                        {"long_name": "network stress by subnetwork and mechanism, lab frame "
                                      "(-1/V sum X F^T; solvent excluded; links between "
-                                     "subnetworks split half and half)", "units": "mu f"}),
+                                     "subnetworks split half and half)", "units": "1", "stress_scale": "mu f"}),
             "stress_total": (("time", "row", "col"), total,
-                             {"long_name": "total network stress, lab frame", "units": "mu f"}),
+                             {"long_name": "total network stress, lab frame", "units": "1", "stress_scale": "mu f"}),
             "shear_stress": ("time", total[:, f_ax, g_ax],
                              {"long_name": f"shear stress sigma_{AXES[f_ax]}{AXES[g_ax]} "
-                                           f"(flow, gradient)", "units": "mu f"}),
+                                           f"(flow, gradient)", "units": "1", "stress_scale": "mu f"}),
             "final_positions": (("fibre", "node", "xyz"), unrelabel(sim.positions, cfg.direction),
                                 {"long_name": "fibre node positions at the end, lab frame, "
-                                              "unwrapped", "units": "l"}),
+                                              "unwrapped", "units": "1", "length_scale": "l"}),
         },
         coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
                                                       "(midpoint; end of step for bdf2)",
-                                         "units": "1/f"}),
+                                         "units": "1", "time_scale": "1/f"}),
                 "group": np.arange(stress_lab.shape[1]), "mechanism": list(SHEAR_MECHANISMS),
                 "row": xyz, "col": xyz, "xyz": xyz},
     )

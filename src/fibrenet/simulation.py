@@ -940,17 +940,17 @@ class Simulation:
             coords={"time": times, "group": np.arange(self.n_groups), "mechanism": list(self.mechanisms),
                     "row": ["x", "y", "z"], "col": ["x", "y", "z"]},
             attrs={"long_name": "network stress by subnetwork and mechanism "
-                                "(-1/V sum X F^T; solvent stress excluded)", "units": "mu f"})
+                                "(-1/V sum X F^T; solvent stress excluded)", "units": "1", "stress_scale": "mu f"})
         ds = xr.Dataset(
             {
                 "strain": ("time", strains, {"long_name": "shear strain g(t)", "units": "1"}),
                 "stress": (("time", "row", "col"), stresses.sum(axis=(1, 2)),
-                           {"long_name": "total network stress", "units": "mu f"}),
+                           {"long_name": "total network stress", "units": "1", "stress_scale": "mu f"}),
                 "stress_by_mechanism": by_mech,
             },
             coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
                                                       "(midpoint; end of step for bdf2)",
-                                             "units": "1/f"})},
+                                             "units": "1", "time_scale": "1/f"})},
         )
         ds.attrs.update({
             "fibrenet_version": __version__, "n_fibres": self.n_fibres,

@@ -33,7 +33,9 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
         name:
             f"analyse{_suffix}"
         input:
-            f"{_prefix}runs.nc",
+            runs=f"{_prefix}runs.nc",
+            # the analysis code: editing it reruns the analysis (and the figures)
+            code=source_files("collect.py", "analysis.py", "units.py"),
         output:
             analysis=f"{_prefix}analysis.nc",
             csv=f"{_prefix}metrics.csv",
@@ -47,4 +49,28 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
             mem_mb=resources_for("analyse", "mem_mb", 8000),
         shell:
             "export NUMBA_NUM_THREADS={threads}; "
-            "fibrenet analyse {input} --out {output.analysis} --csv {output.csv} > {log} 2>&1"
+            "fibrenet analyse {input.runs} --out {output.analysis} --csv {output.csv} > {log} 2>&1"
+
+
+# The configuration the results came from (after config/smoke.yaml or
+# --config overrides), beside them; runs.nc and analysis.nc record per run what
+# each run used (run id, code revision, EI, dt, schemes, N).
+localrules:
+    workflow_config,
+
+
+rule workflow_config:
+    output:
+        f"{OUT}/config.yaml",
+    params:
+        config=json.dumps(config, sort_keys=True),
+    log:
+        f"{LOGS}/workflow_config.log",
+    run:
+        import yaml
+
+        with open(output[0], "w") as fh:
+            fh.write("# the workflow configuration of these results\n")
+            yaml.safe_dump(json.loads(params.config), fh, sort_keys=True)
+        with open(log[0], "w") as fh:
+            print(f"wrote {output[0]} ({len(json.loads(params.config))} top-level keys)", file=fh)

@@ -1,5 +1,6 @@
 # Shared settings and helper functions (included first by the Snakefile).
 
+import json
 import os
 import sys
 
@@ -102,6 +103,13 @@ def figure_module(name):
     """
     path = f"src/fibrenet/figures/fig{name}.py"
     return [path] if os.path.exists(path) else []
+
+
+def source_files(*names):
+    """fibrenet modules (src/fibrenet/NAME) as inputs, those present in this
+    checkout (a copy of the workflow without the sources still plans)."""
+    paths = [f"src/fibrenet/{name}" for name in names]
+    return [p for p in paths if os.path.exists(p)]
 
 
 _missing = [n for n in FIGURE_DATA if not figure_module(n)]

@@ -16,4 +16,6 @@ rule network:
         mem_mb=resources_for("network", "mem_mb", 2000),
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
-        "fibrenet {params.command} --out {output} > {log} 2>&1"
+        "(date; echo 'fibrenet {params.command} --out {output}'; "
+        "fibrenet {params.command} --out {output} && python -m fibrenet.summary {output}; "
+        "status=$?; date; exit $status) > {log} 2>&1"

@@ -11,7 +11,9 @@ figure atomically.  See MODEL.md section 11 for what each figure shows.
 from __future__ import annotations
 
 import importlib
+import logging
 import os
+import time
 
 import matplotlib
 
@@ -25,6 +27,8 @@ FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajo
 SUFFIXES = (".png", ".pdf")
 
 __all__ = ["FIGURES", "make_figure"]
+
+log = logging.getLogger(__name__)
 
 
 def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) -> None:
@@ -50,9 +54,19 @@ def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) ->
     if not os.path.isdir(folder):
         raise ValueError(f"output folder {folder!r} for figure file {out_path!r} does not exist")
 
+    wall0 = time.perf_counter()
     module = importlib.import_module(f"fibrenet.figures.fig{name}")
     with xr.open_dataset(runs_path) as runs, xr.open_dataset(analysis_path) as analysis:
         runs.load()
         analysis.load()
+        log.info("figure %s from %s (%s) and %s (%s)", name, runs_path,
+                 _sizes(runs), analysis_path, _sizes(analysis))
         with atomic_path(out_path, suffix=suffix) as tmp:
             module.plot(runs, analysis, tmp)
+    log.info("wrote %s (%d bytes) in %.1f s", out_path, os.path.getsize(out_path),
+             time.perf_counter() - wall0)
+
+
+def _sizes(ds: xr.Dataset) -> str:
+    dims = ("variant", "amplitude", "direction", "seed", "time")
+    return ", ".join(f"{ds.sizes[d]} {d}" for d in dims if d in ds.sizes)
