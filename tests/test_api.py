@@ -76,3 +76,43 @@ def test_advance_returns_dataset_with_cf_attributes():
     total = ds.stress_by_mechanism.sum(("group", "mechanism"))
     assert np.allclose(total, ds.stress)
     assert sim.time == pytest.approx(1.0)
+
+
+def test_units_are_udunits_with_the_model_scale_stated():
+    cf_units = pytest.importorskip("cf_units")
+    sim = fibrenet.Simulation(_fibres(2), radius=0.008, bending_stiffness=1.0, dt=1e-2,
+                              flow=fibrenet.OscillatoryShear(0.5))
+    ds = sim.advance(0.1)
+    for name, var in ds.variables.items():
+        if "units" in var.attrs:
+            cf_units.Unit(var.attrs["units"])
+    assert ds.stress.attrs["units"] == "1" and ds.stress.attrs["stress_scale"] == "mu f"
+    assert ds.time.attrs["time_scale"] == "1/f"
+
+
+def test_volume_defaults_to_the_box_volume():
+    """sigma = -(1/V) sum X F^T is linear in 1/V: the same run with V omitted
+    (box given) is bitwise the run with V = box**3, and the run with V = 1 is
+    box**3 times it.  The steps do not depend on V; 1/V multiplies each term
+    of the stress sums, so the two differ by the summation round-off, below
+    (terms per sum ~ 100) x eps x max|sigma| < 1e-12 max|sigma|."""
+    box = 1.5
+    from fibrenet.network import random_network
+
+    net = random_network(6, box=box, n_tangent=6, seed=3, link_cutoff=0.3)
+    assert net.n_links > 0
+
+    def stress(**kw):
+        sim = fibrenet.Simulation(net.positions, radius=net.radius, bending_stiffness=1.0,
+                                  dt=1e-2, flow=fibrenet.OscillatoryShear(0.5), links=net.links,
+                                  crosslink_stiffness=800.0, box=box, link_scheme="implicit", **kw)
+        assert sim.volume == kw.get("volume", box ** 3)
+        return sim.advance(0.05).stress.values
+
+    default, explicit, unit = stress(), stress(volume=box ** 3), stress(volume=1.0)
+    assert np.abs(default).max() > 0
+    np.testing.assert_array_equal(default, explicit)
+    np.testing.assert_allclose(unit, default * box ** 3, rtol=0,
+                               atol=1e-12 * np.abs(unit).max())
+    free = fibrenet.Simulation(_fibres(2), radius=0.008, bending_stiffness=1.0, dt=1e-2)
+    assert free.volume == 1.0  # no box: explicit volume or 1

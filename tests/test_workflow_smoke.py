@@ -2,8 +2,13 @@
 
 Runs every rule for real on a tiny matrix in a temporary copy of the
 workflow, then checks that every figure and both datasets exist, with the
-expected dimensions and no NaN.  Also checks that touching one figure's
-plotting module reruns only that figure.
+expected dimensions and no NaN; that every mechanism ran (links on every
+fibre, both subnetworks, steric contacts); that every netCDF output is CF
+(``Conventions``, every ``units`` parsed by cf-units, i.e. UDUNITS-2); that
+the collected datasets describe their runs; that every log says something;
+that the README's report command works on the results; and that touching one
+figure's plotting module reruns only that figure, touching the analysis code
+only the analysis and what follows.
 """
 
 import os
@@ -14,6 +19,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 
@@ -21,6 +27,7 @@ pytest.importorskip("snakemake")
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism"]
+OUT = Path("results") / "smoke"
 
 
 def _run(workdir, *args, timeout=900):
@@ -32,6 +39,11 @@ def _run(workdir, *args, timeout=900):
                           capture_output=True, text=True, timeout=timeout)
 
 
+def _planned(res):
+    table = res.stdout.split("Job stats:")[1]
+    return {m[1] for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)} - {"total"}
+
+
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory):
     if shutil.which("fibrenet", path=str(Path(sys.executable).parent)) is None:
@@ -40,27 +52,109 @@ def smoke(tmp_path_factory):
     for name in ["Snakefile", "workflow", "config", "profiles"]:
         src = REPO / name
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, d / name)
-    shutil.copytree(REPO / "src" / "fibrenet" / "figures", d / "src" / "fibrenet" / "figures")
+    for name in ["figures"]:
+        shutil.copytree(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
+    for name in ["collect.py", "analysis.py", "units.py"]:
+        shutil.copy2(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
     res = _run(d, "--cores", "2", "--configfile", "config/smoke.yaml")
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     return d
 
 
 def test_smoke_workflow_produces_every_figure_and_dataset(smoke):
+    out = smoke / OUT
     for name in FIGURES:
         for ext in ("png", "pdf"):
-            f = smoke / "results" / "figures" / f"fig{name}.{ext}"
+            f = out / "figures" / f"fig{name}.{ext}"
             assert f.exists() and f.stat().st_size > 1000, f
-    with xr.open_dataset(smoke / "results" / "runs.nc") as runs:
+    assert not (smoke / "results" / "runs.nc").exists(), "smoke data outside results/smoke"
+    with xr.open_dataset(out / "runs.nc") as runs:
         assert dict(runs.shear_stress.sizes) == {"variant": 5, "amplitude": 2, "direction": 3,
                                                  "seed": 1, "time": 200}
         assert not np.isnan(runs.shear_stress.values).any()
         assert not np.isnan(runs.stress.values).any()
-    with xr.open_dataset(smoke / "results" / "analysis.nc") as an:
+    with xr.open_dataset(out / "analysis.nc") as an:
         assert an.sizes["variant"] == 7 and an.sizes["mode"] == 11
         for name in ("a_n", "b_n", "G1_storage", "G1_loss", "I3_I1", "N1"):
             assert not np.isnan(an[name].values).any(), name
-    assert (smoke / "results" / "metrics.csv").exists()
+    assert (out / "metrics.csv").exists() and (out / "config.yaml").exists()
+
+
+def test_smoke_exercises_links_sterics_and_both_subnetworks(smoke):
+    from fibrenet.network import Network
+
+    net = Network.load(smoke / OUT / "networks" / "seed1.nc")
+    per_fibre = np.bincount(np.asarray(net.link_fibres).ravel(), minlength=net.n_fibres)
+    assert per_fibre.min() >= 1, per_fibre
+    assert np.bincount(np.asarray(net.groups)).tolist() == [6, 6]
+    with xr.open_dataset(smoke / OUT / "runs.nc") as runs:
+        by_mech = np.abs(runs.stress).max(("variant", "amplitude", "direction", "seed", "time",
+                                          "i", "j"))
+        # every mechanism stresses both subnetworks somewhere in the matrix
+        for mech in ("constraint", "bending", "crosslink", "steric"):
+            assert (by_mech.sel(mechanism=mech) > 0).all(), mech
+        assert (runs.sterics == 1).all()
+
+
+def test_every_netcdf_output_is_cf(smoke):
+    cf_units = pytest.importorskip("cf_units")
+    files = sorted((smoke / OUT).rglob("*.nc"))
+    assert len(files) >= 33  # network, 30 runs, runs.nc, analysis.nc
+    checked = 0
+    for path in files:
+        with xr.open_dataset(path, decode_times=False) as ds:
+            assert ds.attrs.get("Conventions") == "CF-1.8", path
+            for name, var in list(ds.variables.items()):
+                if "units" in var.attrs:
+                    cf_units.Unit(var.attrs["units"])  # raises ValueError if not UDUNITS
+                    checked += 1
+    assert checked > 300
+
+
+def test_collected_datasets_describe_their_runs(smoke):
+    out = smoke / OUT
+    with xr.open_dataset(out / "runs.nc") as runs:
+        assert (runs.run_id != "").all() and runs.run_id.to_series().is_unique
+        assert runs.ei.sel(variant="double_10_2").values.tolist() == [6.557, 1.311]
+        assert (runs.dt == 0.01).all() and (runs.time_scheme == "bdf2").all()
+        assert (runs.n_tangent == 8).all()
+        assert "dependencies" in runs.attrs and "numba" in runs.attrs["dependencies"]
+    table = pd.read_csv(out / "metrics.csv")
+    assert len(table) == 7 * 2 * 3
+    assert table["kind"].value_counts().to_dict() == {"run": 30, "hypothesised": 12}
+    for column in ("run_id", "variant", "amplitude", "direction", "seed", "ei_0", "ei_1",
+                   "dt [1/f]", "time_scheme", "n_tangent", "run_git_revision",
+                   "G1_storage [mu f]", "eta_M [mu]", "I3_I1"):
+        assert column in table.columns, column
+    assert table.run_id.is_unique
+
+
+def test_every_log_says_what_its_rule_did(smoke):
+    logs = sorted((smoke / "logs" / "smoke").rglob("*.log"))
+    assert len(logs) >= 45
+    empty = [str(p.relative_to(smoke)) for p in logs if p.stat().st_size == 0]
+    assert not empty, empty
+    net_log = (smoke / "logs" / "smoke" / "networks" / "seed1.log").read_text()
+    assert "12 fibres" in net_log and "links" in net_log
+    assert "collected 30 runs" in (smoke / "logs" / "smoke" / "collect.log").read_text()
+    assert "wrote" in (smoke / "logs" / "smoke" / "figures" / "fig5.log").read_text()
+
+
+def test_readme_report_command(smoke):
+    """workflow/README.md's report command, as written, on the smoke results."""
+    text = (REPO / "workflow" / "README.md").read_text()
+    line = next(m[1] for m in re.finditer(r"^(snakemake --report .*?)(\s+#.*)?$", text, re.M))
+    res = _run(smoke, *line.split()[1:])
+    assert res.returncode == 0, res.stderr[-3000:]
+    html = (smoke / "report.html").read_text(errors="replace")
+    assert "fig5.png" in html
+
+
+def test_force_one_figure_reruns_only_that_figure(smoke):
+    res = _run(smoke, "-n", "--quiet", "rules", "--configfile", "config/smoke.yaml",
+               "--force", str(OUT / "figures" / "fig5.png"))
+    assert res.returncode == 0, res.stderr
+    assert _planned(res) == {"figure_5"}, res.stdout
 
 
 def test_touching_one_figure_module_reruns_only_that_figure(smoke):
@@ -68,6 +162,13 @@ def test_touching_one_figure_module_reruns_only_that_figure(smoke):
     module.write_text(module.read_text() + "\n# touched\n")
     res = _run(smoke, "-n", "--quiet", "rules", "--configfile", "config/smoke.yaml")
     assert res.returncode == 0, res.stderr
-    table = res.stdout.split("Job stats:")[1]
-    planned = {m[1] for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)}
-    assert planned - {"all", "total"} == {"figure_7"}, res.stdout
+    assert _planned(res) - {"all"} == {"figure_7"}, res.stdout
+
+
+def test_touching_the_analysis_code_reruns_the_analysis(smoke):
+    module = smoke / "src" / "fibrenet" / "analysis.py"
+    module.write_text(module.read_text() + "\n# touched\n")
+    res = _run(smoke, "-n", "--quiet", "rules", "--configfile", "config/smoke.yaml")
+    assert res.returncode == 0, res.stderr
+    planned = _planned(res) - {"all"}
+    assert "analyse" in planned and "collect" not in planned and "shear" not in planned

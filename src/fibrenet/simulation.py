@@ -218,8 +218,10 @@ class Simulation:
         Slender-body options (finite part, end regularisation, viscosity).
     length : float
         Fibre length l.
-    volume : float
+    volume : float, optional
         Volume V normalising the stress ``sigma = -(1/V) sum X F^T``.
+        Default: the periodic cell's ``box ** 3`` when ``box`` is given,
+        else 1 (give it explicitly for free fibres).
     sample_interval : float, optional
         Time between stress samples; a multiple of dt.  Default: period/100
         for oscillatory shear when dt divides it, else every step.
@@ -295,7 +297,7 @@ class Simulation:
 
     def __init__(self, positions, *, radius: float, bending_stiffness, dt: float,
                  flow=None, mobility: Mobility | None = None, length: float = 1.0,
-                 volume: float = 1.0, sample_interval: float | None = None,
+                 volume: float | None = None, sample_interval: float | None = None,
                  groups=None, external_force: Callable | None = None,
                  external_mechanisms: tuple = ("external",), time: float = 0.0,
                  links=None, crosslink_stiffness: float = 0.0, box: float | None = None,
@@ -315,6 +317,9 @@ class Simulation:
         if not np.all(np.isfinite(X)):
             f = int(np.argwhere(~np.isfinite(X))[0, 0])
             raise ValueError(f"positions: fibre {f} has non-finite coordinates")
+        if volume is None:  # the periodic cell (box is validated below)
+            ok = isinstance(box, (int, float, np.integer, np.floating)) and box > 0
+            volume = float(box) ** 3 if ok and math.isfinite(box) else 1.0
         for name, value in (("radius", radius), ("dt", dt), ("length", length), ("volume", volume)):
             if not (np.isscalar(value) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -940,12 +945,14 @@ class Simulation:
             coords={"time": times, "group": np.arange(self.n_groups), "mechanism": list(self.mechanisms),
                     "row": ["x", "y", "z"], "col": ["x", "y", "z"]},
             attrs={"long_name": "network stress by subnetwork and mechanism "
-                                "(-1/V sum X F^T; solvent stress excluded)", "units": "1", "stress_scale": "mu f"})
+                                "(-1/V sum X F^T; solvent stress excluded)",
+                   "units": "1", "stress_scale": "mu f"})
         ds = xr.Dataset(
             {
                 "strain": ("time", strains, {"long_name": "shear strain g(t)", "units": "1"}),
                 "stress": (("time", "row", "col"), stresses.sum(axis=(1, 2)),
-                           {"long_name": "total network stress", "units": "1", "stress_scale": "mu f"}),
+                           {"long_name": "total network stress",
+                            "units": "1", "stress_scale": "mu f"}),
                 "stress_by_mechanism": by_mech,
             },
             coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "

@@ -245,9 +245,14 @@ def subplots(nrows: int, ncols: int, panel=(3.6, 3.0), **kwargs):
 
 
 def save(fig, out: str, rect=(0, 0, 1, 1)) -> None:
-    """Tight layout (within ``rect``), save (format from the suffix, 150 dpi), close."""
+    """Tight layout (within ``rect``), save (format from the suffix, 150 dpi), close.
+
+    The saved area is the bounding box of everything drawn (``bbox_inches =
+    "tight"``), so a figure-level legend or title wider than a narrow figure
+    (one seed, one direction) is never clipped.
+    """
     fig.tight_layout(rect=rect)
-    fig.savefig(out, dpi=DPI)
+    fig.savefig(out, dpi=DPI, bbox_inches="tight", pad_inches=0.08)
     plt.close(fig)
 
 

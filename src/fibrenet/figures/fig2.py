@@ -7,6 +7,7 @@ import itertools
 
 import numpy as np
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from . import _style as st
@@ -43,7 +44,9 @@ def _network(ax, positions, colours, box) -> None:
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
-    ax.tick_params(labelsize="x-small")
+    ax.tick_params(labelsize="x-small", pad=0)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(3))  # few ticks: no overlap in 3D
 
 
 def plot(runs, analysis, out: str) -> None:
@@ -67,6 +70,9 @@ def plot(runs, analysis, out: str) -> None:
         axes[1, c].set_title(f"double, seed {seed}")
     handles = [Line2D([], [], color=SINGLE_COLOUR, label="single network")] + [
         Line2D([], [], color=st.GROUP_COLOURS[g], label=f"subnetwork {g}") for g in (0, 1)]
-    fig.legend(handles=handles, loc="lower center", ncol=3, frameon=False)
+    # one legend column per panel column, at most 3 (one seed: a narrow figure)
+    ncol = min(3, len(seeds))
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False,
+               fontsize="small")
     fig.suptitle("constructed networks")
-    st.save(fig, out, rect=(0, 0.05, 1, 1))
+    st.save(fig, out, rect=(0, 0.06 * (3 // ncol + 1) / 2, 1, 1))

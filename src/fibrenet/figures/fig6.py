@@ -33,6 +33,8 @@ def plot(runs, analysis, out: str) -> None:
     # one legend per double network (labels name its subnetworks)
     for r, (double, seed) in enumerate(rows):
         if seed == seeds[0] and st.has_data(axes[r, -1]):
-            st.legend(axes[r, -1], loc="upper left", fontsize="x-small")
+            # beside the last panel, off the curves
+            st.legend(axes[r, -1], loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                      borderaxespad=0.0, fontsize="x-small")
     fig.suptitle(f"double networks, {st.amplitude_label(amp)}: stress by subnetwork")
     st.save(fig, out)
