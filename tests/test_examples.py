@@ -20,13 +20,8 @@ def test_example_runs(script, tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     assert out.exists(), res.stdout
-
-
-def test_small_network_example_exercises_every_mechanism(tmp_path):
-    script = next(p for p in EXAMPLES if p.name == "small_network_rheology.py")
-    res = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=600)
-    assert res.returncode == 0, res.stderr[-3000:]
-    assert "(2-3 per fibre), subnetworks [6, 6]" in res.stdout
-    closest = float(res.stdout.split("closest steric approach ")[1].split()[0])
-    assert closest < 4 * 0.02  # within the steric cut-off: contacts happened
+    if script.name == "small_network_rheology.py":
+        # every mechanism: links on every fibre, two subnetworks, steric contacts
+        assert "(2-3 per fibre), subnetworks [6, 6]" in res.stdout
+        closest = float(res.stdout.split("closest steric approach ")[1].split()[0])
+        assert closest < 4 * 0.02  # within the steric cut-off (4 delta, delta = radius)

@@ -1,4 +1,6 @@
 # One constructed network per seed, shared by all variants (MODEL.md s.11).
+# The log holds the start and end times, the builder's own output and a
+# summary of the network (fibres, links per fibre, subnetworks).
 
 
 rule network:
@@ -16,6 +18,6 @@ rule network:
         mem_mb=resources_for("network", "mem_mb", 2000),
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
-        "(date; echo 'fibrenet {params.command} --out {output}'; "
+        "(date; "
         "fibrenet {params.command} --out {output} && python -m fibrenet.summary {output}; "
         "status=$?; date; exit $status) > {log} 2>&1"
