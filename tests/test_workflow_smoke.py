@@ -98,17 +98,22 @@ def test_smoke_exercises_links_sterics_and_both_subnetworks(smoke):
 
 def test_every_netcdf_output_is_cf(smoke):
     cf_units = pytest.importorskip("cf_units")
+    from fibrenet.units import SCALES
+
     files = sorted((smoke / OUT).rglob("*.nc"))
-    assert len(files) >= 33  # network, 30 runs, runs.nc, analysis.nc
+    assert len(files) == 33  # network, 30 runs, runs.nc, analysis.nc
     checked = 0
     for path in files:
         with xr.open_dataset(path, decode_times=False) as ds:
             assert ds.attrs.get("Conventions") == "CF-1.8", path
             for name, var in list(ds.variables.items()):
                 if "units" in var.attrs:
-                    cf_units.Unit(var.attrs["units"])  # raises ValueError if not UDUNITS
+                    unit = var.attrs["units"]
+                    cf_units.Unit(unit)  # raises ValueError if not UDUNITS-2
+                    # "l" would parse (as litres): a model unit must be a *_scale
+                    assert unit not in SCALES, (path, name, unit)
                     checked += 1
-    assert checked > 300
+    assert checked >= 7 * 30  # time, strain, strain_rate, 3 stresses, positions per run
 
 
 def test_collected_datasets_describe_their_runs(smoke):
