@@ -3,7 +3,7 @@
 #
 #   snakemake -n                                   # plan the full matrix
 #   snakemake --configfile config/smoke.yaml -c2   # shrunk matrix, < 3 min
-#   snakemake --profile profiles/slurm             # on a SLURM cluster
+#   snakemake --workflow-profile profiles/slurm    # on a SLURM cluster
 
 from snakemake.utils import min_version, validate
 
