@@ -3,7 +3,7 @@
 #
 #   snakemake -n                                   # plan the full matrix
 #   snakemake --configfile config/smoke.yaml -c2   # shrunk matrix, < 3 min
-#   snakemake --profile profiles/slurm             # on a SLURM cluster
+#   snakemake --workflow-profile profiles/slurm    # on a SLURM cluster
 
 from snakemake.utils import min_version, validate
 
@@ -34,8 +34,9 @@ include: "workflow/rules/figures.smk"
 rule all:
     default_target: True
     input:
-        "results/metrics.csv",
-        expand("results/figures/fig{name}.{ext}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
+        f"{OUT}/metrics.csv",
+        f"{OUT}/config.yaml",
+        expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
 
 
 rule runs:
@@ -47,4 +48,4 @@ rule runs:
 rule sweep:
     """The strain-amplitude sweep and its figure."""
     input:
-        expand("results/figures/fig{name}.{ext}", name=SWEEP_FIGURES, ext=["png", "pdf"]),
+        expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=SWEEP_FIGURES, ext=["png", "pdf"]),

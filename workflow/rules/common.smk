@@ -1,9 +1,17 @@
 # Shared settings and helper functions (included first by the Snakefile).
 
-# Every rule writes its log under logs/ and its benchmark (wall time, memory)
-# under results/benchmarks/ (top-level benchmarks/ holds the benchmark scripts).
-LOGS = "logs"
-BENCH = "results/benchmarks"
+import json
+import os
+import sys
+
+# Every output goes under the folder `results` of the config ("results" for
+# the full matrix, "results/smoke" for config/smoke.yaml, so that a smoke run
+# never leaves data where the full figures go). Every rule writes its log under
+# `logs` and its benchmark (wall time, memory) under <results>/benchmarks/
+# (top-level benchmarks/ holds the benchmark scripts).
+OUT = str(config.get("results", "results")).rstrip("/")
+LOGS = str(config.get("logs", "logs")).rstrip("/")
+BENCH = f"{OUT}/benchmarks"
 
 SEEDS = [int(s) for s in config["seeds"]]
 VARIANTS = list(config["variants"])
@@ -18,7 +26,7 @@ if SWEEP["variant"] not in config["variants"]:
         f"the variants {VARIANTS}"
     )
 
-RUN = "results/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
+RUN = OUT + "/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
 MATRIX_RUNS = expand(
     RUN, variant=VARIANTS, amplitude=AMPLITUDES, direction=DIRECTIONS, seed=SEEDS
 )
@@ -33,8 +41,8 @@ SWEEP_RUNS = expand(
 MATRIX_FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism"]
 SWEEP_FIGURES = ["sweep"]
 # figure name -> folder holding the runs.nc / analysis.nc it plots
-FIGURE_DATA = {name: "results/" for name in MATRIX_FIGURES}
-FIGURE_DATA.update({name: "results/sweep/" for name in SWEEP_FIGURES})
+FIGURE_DATA = {name: f"{OUT}/" for name in MATRIX_FIGURES}
+FIGURE_DATA.update({name: f"{OUT}/sweep/" for name in SWEEP_FIGURES})
 
 
 def threads_for(step):
@@ -53,6 +61,10 @@ def network_command(wildcards):
         f"{command} --seed {wildcards.seed} --n-fibres {net['n_fibres']} "
         f"--box {net['box']} --n-tangent {net['n_tangent']}"
     )
+    if "radius" in net:
+        args += f" --radius {net['radius']}"
+    if command == "random-network" and "link_cutoff" in net:
+        args += f" --link-cutoff {net['link_cutoff']}"
     if command == "generate":
         args += (
             f" --site-model {net.get('site_model', 'one_link_per_pair')}"
@@ -87,3 +99,10 @@ def figure_module(name):
     """The figure's plotting module, an input of its rule: editing it reruns
     only that figure (Snakemake's default `input` rerun trigger)."""
     return [f"src/fibrenet/figures/fig{name}.py"]
+
+
+def source_files(*names):
+    """fibrenet modules (src/fibrenet/NAME) as inputs, those present in this
+    checkout (a copy of the workflow without the sources still plans)."""
+    paths = [f"src/fibrenet/{name}" for name in names]
+    return [p for p in paths if os.path.exists(p)]

@@ -1,9 +1,11 @@
 # One constructed network per seed, shared by all variants (docs/model.md section 11).
+# The log holds the start and end times, the builder's own output and a
+# summary of the network (fibres, links per fibre, subnetworks).
 
 
 rule network:
     output:
-        "results/networks/seed{seed}.nc",
+        OUT + "/networks/seed{seed}.nc",
     params:
         command=network_command,
     log:
@@ -16,4 +18,6 @@ rule network:
         mem_mb=resources_for("network", "mem_mb", 2000),
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
-        "fibrenet {params.command} --out {output} > {log} 2>&1"
+        "(date; "
+        "fibrenet {params.command} --out {output} && python -m fibrenet.summary {output}; "
+        "status=$?; date; exit $status) > {log} 2>&1"
