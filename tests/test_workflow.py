@@ -114,3 +114,20 @@ def test_missing_seeds_names_key(workdir, tmp_path):
     res = snakemake(workdir, "-n", "--configfile", str(bad), "--replace-workflow-config")
     assert res.returncode != 0
     assert "'seeds' is a required property" in res.stderr + res.stdout
+
+
+@pytest.mark.parametrize("config, message", [
+    ("shear: {cycles: 20, dt: 0.003}\n", "'shear.dt': 0.003 does not divide"),
+    ("shear: {cycles: 20, dt: 0.002, samples_per_cycle: 300}\n", "'shear.dt'"),
+    ("sweep: {variant: nope, seed: 1, direction: x, amplitudes: [0.05]}\n", "'sweep.variant'"),
+])
+def test_dry_run_refuses_configs_the_schema_cannot(workdir, tmp_path, config, message):
+    """Checks beyond the schema run at parse time, so `snakemake -n` refuses the
+    config before any job, and nothing in the workflow folder changes."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(config)
+    before = {p: p.read_bytes() for p in (workdir / "config").iterdir()}
+    res = snakemake(workdir, "-n", "--configfile", str(bad))
+    assert res.returncode != 0
+    assert message in res.stderr + res.stdout
+    assert {p: p.read_bytes() for p in (workdir / "config").iterdir()} == before

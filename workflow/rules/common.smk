@@ -26,6 +26,17 @@ if SWEEP["variant"] not in config["variants"]:
         f"the variants {VARIANTS}"
     )
 
+# What the schema cannot express: the shear time step must divide the
+# sampling interval 1/(f * samples_per_cycle) (f = 1), as `fibrenet shear`
+# requires; checked here so that `snakemake -n` refuses the config at once.
+_steps = 1.0 / (float(config["shear"].get("samples_per_cycle", 100))
+                * float(config["shear"]["dt"]))
+if abs(_steps - round(_steps)) > 1e-6 * _steps or round(_steps) < 1:
+    raise ValueError(
+        f"config key 'shear.dt': {config['shear']['dt']} does not divide the sampling "
+        f"interval 1/samples_per_cycle = {1.0 / config['shear'].get('samples_per_cycle', 100):g}"
+    )
+
 RUN = OUT + "/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
 MATRIX_RUNS = expand(
     RUN, variant=VARIANTS, amplitude=AMPLITUDES, direction=DIRECTIONS, seed=SEEDS
