@@ -1,0 +1,160 @@
+"""Brute-force references for the tests (plain Python, no shortcuts).
+
+Each function restates a rule of the model by direct enumeration, written
+independently of the code it checks, so the two can be compared.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+
+import numpy as np
+
+
+# ---------------------------------------------------------------------------
+# site-capacity linker kinetics (fibrenet.kinetics.SiteCapacityKinetics)
+# ---------------------------------------------------------------------------
+def min_image_distance(a, b, box):
+    """Smallest |a - b - box n| over the 27 image shifts n in {-1, 0, 1}^3."""
+    best = math.inf
+    for n in itertools.product((-1, 0, 1), repeat=3):
+        d = np.asarray(a, float) - np.asarray(b, float) - box * np.asarray(n, float)
+        best = min(best, math.sqrt(float(d @ d)))
+    return best
+
+
+def window_pairs(sites, fibre_of_site, box, r_min, r_max):
+    """All site pairs (s, t), s < t, on different fibres with r_min <= r <= r_max,
+    r the smallest distance over the 27 images, and their distances: every
+    pair and every image checked."""
+    sites = np.asarray(sites, float)
+    shifts = box * np.array(list(itertools.product((-1, 0, 1), repeat=3)), float)
+    out = {}
+    for s in range(len(sites)):
+        d = sites[s][None, None, :] - sites[s + 1:][:, None, :] - shifts[None, :, :]
+        r = np.sqrt((d ** 2).sum(axis=2)).min(axis=1)
+        for k in range(len(r)):
+            t = s + 1 + k
+            if fibre_of_site[s] != fibre_of_site[t] and r_min <= r[k] <= r_max:
+                out[(s, t)] = float(r[k])
+    return out
+
+
+def capacity_state(n_single, links):
+    """Hashable state: dangling counts per site and the multiset of links
+    (each a sorted site pair)."""
+    c = Counter(tuple(sorted(map(int, p))) for p in links)
+    return tuple(int(v) for v in n_single), tuple(sorted(c.items()))
+
+
+def capacity_ends(state, n_sites):
+    """Bound ends per site (dangling plus link ends) of a state."""
+    n_single, links = state
+    ends = list(n_single)
+    for (a, b), m in links:
+        ends[a] += m
+        ends[b] += m
+    return ends
+
+
+def capacity_transitions(state, pairs, rates, capacity, K_c, ell, kT):
+    """Every transition out of ``state`` with its rate, as {new_state: rate}.
+
+    ``pairs``: {(s, t): r} of the in-window site pairs (s < t).  ``rates``:
+    dict of the per-site rates ``k_on_site`` (= k_on ds), ``k_off``,
+    ``k_on_s_site`` (= k_on_s ds) and ``k_off_s``.  The rules:
+
+    * a reservoir linker binds a site with fewer than ``capacity`` bound ends,
+      at ``k_on_site``;
+    * each dangling linker unbinds at ``k_off``;
+    * each dangling linker on s binds t (either direction of every in-window
+      pair) if t has fewer than ``capacity`` ends, at
+      ``k_on_s_site exp(-K_c (r - ell)^2 / (2 kT))``;
+    * each link releases each of its two ends at ``k_off_s`` (2 k_off_s per
+      link, an end picked with probability 1/2); the other end dangles.
+    """
+    n_single, links = state
+    n_sites = len(n_single)
+    ends = capacity_ends(state, n_sites)
+    link_count = dict(links)
+    out: dict = {}
+
+    def add(n1, lc, rate):
+        if rate <= 0:
+            return
+        key = (tuple(n1), tuple(sorted((p, m) for p, m in lc.items() if m > 0)))
+        out[key] = out.get(key, 0.0) + rate
+
+    for s in range(n_sites):
+        if ends[s] < capacity:
+            n1 = list(n_single)
+            n1[s] += 1
+            add(n1, dict(link_count), rates["k_on_site"])
+        if n_single[s] > 0:
+            n1 = list(n_single)
+            n1[s] -= 1
+            add(n1, dict(link_count), rates["k_off"] * n_single[s])
+    for (a, b), r in pairs.items():
+        w = math.exp(-K_c * (r - ell) ** 2 / (2.0 * kT)) if kT > 0 else 1.0
+        for s, t in ((a, b), (b, a)):
+            if n_single[s] > 0 and ends[t] < capacity:
+                n1 = list(n_single)
+                n1[s] -= 1
+                lc = dict(link_count)
+                lc[(a, b)] = lc.get((a, b), 0) + 1
+                add(n1, lc, rates["k_on_s_site"] * w * n_single[s])
+    for (a, b), m in links:
+        for keep in (a, b):
+            n1 = list(n_single)
+            n1[keep] += 1
+            lc = dict(link_count)
+            lc[(a, b)] -= 1
+            add(n1, lc, rates["k_off_s"] * m)
+    return out
+
+
+def capacity_state_space(n_sites, pairs, rates, capacity, K_c, ell, kT):
+    """All states reachable from the empty state (breadth first)."""
+    start = capacity_state([0] * n_sites, [])
+    seen = {start: 0}
+    order = [start]
+    k = 0
+    while k < len(order):
+        for nxt in capacity_transitions(order[k], pairs, rates, capacity, K_c, ell, kT):
+            if nxt not in seen:
+                seen[nxt] = len(order)
+                order.append(nxt)
+        k += 1
+    return order
+
+
+def capacity_generator(states, pairs, rates, capacity, K_c, ell, kT):
+    """Generator matrix Q (rows sum to zero) on the enumerated states."""
+    index = {s: i for i, s in enumerate(states)}
+    Q = np.zeros((len(states), len(states)))
+    for i, s in enumerate(states):
+        for nxt, rate in capacity_transitions(s, pairs, rates, capacity, K_c, ell, kT).items():
+            Q[i, index[nxt]] += rate
+    Q -= np.diag(Q.sum(axis=1))
+    return Q
+
+
+def capacity_product_weights(states, pairs, rates, K_c, ell, kT):
+    """Unnormalised product-form weights prod x^n/n! prod y^m/m! of the states,
+    x = k_on_site / k_off, y_st = x k_on_s_site w_st / k_off_s."""
+    x = rates["k_on_site"] / rates["k_off"]
+    y = {}
+    for p, r in pairs.items():
+        w = math.exp(-K_c * (r - ell) ** 2 / (2.0 * kT)) if kT > 0 else 1.0
+        y[p] = x * rates["k_on_s_site"] * w / rates["k_off_s"]
+    out = np.empty(len(states))
+    for i, (n_single, links) in enumerate(states):
+        v = 1.0
+        for n in n_single:
+            v *= x ** n / math.factorial(n)
+        for p, m in links:
+            v *= y[p] ** m / math.factorial(m)
+        out[i] = v
+    return out
