@@ -168,8 +168,9 @@ class LinkerKinetics:
         self.ell = _nonneg(ell, "ell")
         self.window = 2.0 * math.sqrt(self.kT / self.K_c)
         if self._search_radius() >= 0.5 * box:
-            raise ValueError(f"largest binding distance {self._search_radius()!r} must be "
-                             f"below box/2 = {0.5 * box!r} (unique minimum image)")
+            raise ValueError(f"largest binding distance (from ell and the window) "
+                             f"{self._search_radius()!r} must be below box/2 = {0.5 * box!r} "
+                             f"(unique minimum image)")
 
         self.box = box
         self.n_fibres, self.n_uniform = int(X.shape[0]), int(X.shape[1])
