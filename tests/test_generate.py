@@ -137,3 +137,32 @@ def test_construction_with_sterics_records_the_closest_approach(tmp_path):
                                           t_min=0.0, t_max=0.002, sample_interval=0.001,
                                           window=0.002), seed=2)[1]
     assert np.isinf(off["min_distance"].values).all()
+
+
+def test_cli_site_capacity_model_runs_for_exactly_t_max(tmp_path):
+    """--site-model site_capacity with a width: the capacity ceil(ds / w) is recorded
+    and never exceeded by the link ends of the saved network; --t-min T --t-max T
+    builds for exactly T (here 200 steps of 1e-4)."""
+    out = tmp_path / "net.nc"
+    assert main(["generate", "--seed", "3", "--n-fibres", "40", "--box", "1.1",
+                 "--n-tangent", "5", "--dt", "1e-4", "--t-min", "0.02", "--t-max", "0.02",
+                 "--window", "0.01", "--site-model", "site_capacity",
+                 "--binding-site-width", "0.2", "--window-rule", "ell_plus_d",
+                 "--out", str(out)]) == 0
+    net = Network.load(out)
+    assert net.attrs["linker_site_model"] == "site_capacity"
+    assert net.attrs["linker_site_capacity"] == 3            # ceil(0.5 / 0.2)
+    assert net.attrs["window_rule"] == "ell_plus_d"
+    assert net.attrs["construction_steps"] == 200
+    assert net.attrs["t_end"] == pytest.approx(0.02, rel=1e-12)
+    assert net.n_links > 0
+    ends = net.link_fibres * net.n_uniform + net.link_sites
+    assert np.bincount(ends.ravel()).max() <= 3
+
+
+def test_bad_site_capacity_config_names_the_field(tmp_path):
+    for field, value in (("binding_site_width", -0.1), ("window_rule", "wide")):
+        cfg = GenerateConfig(n_fibres=5, n_tangent=5, site_model="site_capacity")
+        setattr(cfg, field, value)
+        with pytest.raises(ValueError, match=field):
+            generate_network(cfg, seed=1, out=tmp_path / "net.nc")

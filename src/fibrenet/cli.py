@@ -103,6 +103,7 @@ def _generate(args) -> int:
         t_min=args.t_min, t_max=args.t_max, window=args.window, tolerance=args.tolerance,
         finite_part=args.mobility == "sbt", mobility_model=args.brownian_mobility,
         site_model=args.site_model, max_links_per_site=args.max_links_per_site,
+        binding_site_width=args.binding_site_width, window_rule=args.window_rule,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
         initial_clearance=args.initial_clearance)
     generate_network(cfg, args.seed, out=args.out,
@@ -221,8 +222,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--rest-length", type=float, default=0.02)
     g.add_argument("--dt", type=float, default=1e-4)
     g.add_argument("--t-min", type=float, default=2.0,
-                   help="no steady-state test before this time")
-    g.add_argument("--t-max", type=float, default=10.0, help="time cap (warning if reached)")
+                   help="no steady-state test before this time (stop at the first steady, "
+                        "percolating sample from then on)")
+    g.add_argument("--t-max", type=float, default=10.0,
+                   help="time cap (warning if reached); --t-min T --t-max T builds for exactly "
+                        "T (the paper's T_f = 7.5)")
     g.add_argument("--window", type=float, default=0.5, help="steady-state window")
     g.add_argument("--tolerance", type=float, default=0.03, help="steady-state tolerance")
     g.add_argument("--mobility", choices=["sbt", "local"], default="local")
@@ -231,11 +235,18 @@ def build_parser() -> argparse.ArgumentParser:
                    default="tangent_local",
                    help="mobility of the Brownian step (tangent_local: exact equilibrium)")
     g.add_argument("--site-model",
-                   choices=["one_link_per_site", "one_link_per_pair", "exclusive"],
+                   choices=["one_link_per_site", "one_link_per_pair", "exclusive",
+                            "site_capacity"],
                    default="one_link_per_pair",
                    help="linker occupancy per binding site (see fibrenet.kinetics)")
     g.add_argument("--max-links-per-site", type=int, default=3,
                    help="with one_link_per_pair: cap on links per site (0: unlimited)")
+    g.add_argument("--binding-site-width", type=float, default=0.0,
+                   help="with site_capacity: binding-site width w; a site holds ceil(ds/w) "
+                        "bound linker ends, dangling ones included (0: 2^10)")
+    g.add_argument("--window-rule", choices=["two_ell", "ell_plus_d"], default="two_ell",
+                   help="with site_capacity: binding window when 2 sqrt(kT/K_c) > ell: "
+                        "[0, 2 ell] or [0, ell + 2 sqrt(kT/K_c)]")
     g.add_argument("--steric-eps0", type=float, default=0.0,
                    help="steric strength during construction (0: off)")
     g.add_argument("--steric-delta", type=float, default=0.0,

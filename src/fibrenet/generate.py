@@ -60,11 +60,13 @@ from .brownian import BrownianFibres
 from .core.chebyshev import discretisation
 from .core.links import _link_forces
 from .core.sterics import steric_forces
-from .kinetics import LinkerKinetics, OneLinkPerPairKinetics, OneLinkPerSiteKinetics
+from .kinetics import (WINDOW_RULES, LinkerKinetics, OneLinkPerPairKinetics,
+                       OneLinkPerSiteKinetics, SiteCapacityKinetics)
 
 #: linker site models (see fibrenet.kinetics)
 SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
-               "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics}
+               "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics,
+               "site_capacity": SiteCapacityKinetics}
 from .network import Network
 from .percolation import percolation
 from .simulation import Mobility, straight_fibres
@@ -77,7 +79,14 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class GenerateConfig:
-    """Parameters of the construction (defaults: MODEL.md §1, paper size)."""
+    """Parameters of the construction (defaults: MODEL.md §1, paper size).
+
+    Length of the construction: the run ends at the first sample time
+    ``t >= t_min`` at which the network is steady and percolates, and at
+    ``t_max`` otherwise (with a warning and ``steady = 0``).  ``t_min = t_max
+    = T`` builds for exactly ``T`` (the paper's ``T_f = 7.5``), the steady-state
+    test then made once, at ``T``, and recorded.
+    """
 
     n_fibres: int = 300
     box: float = 1.5
@@ -111,6 +120,13 @@ class GenerateConfig:
     site_model: str = "one_link_per_pair"
     #: with site_model one_link_per_pair: cap on links per site (0: unlimited)
     max_links_per_site: int = 3
+    #: with site_model site_capacity: binding-site width w, capacity
+    #: ceil(ds / w) bound ends per site, ds = length / (n_uniform - 1) (0: 2^10);
+    #: k_on and k_on_s are then rates per unit length
+    binding_site_width: float = 0.0
+    #: with site_model site_capacity: binding window when 2 sqrt(kT/K_c) > ell
+    #: ("two_ell": [0, 2 ell]; "ell_plus_d": [0, ell + 2 sqrt(kT/K_c)])
+    window_rule: str = "two_ell"
     #: steric strength eps0 during construction (0: off, the default; MODEL.md
     #: s.6, `core.sterics`, resolved grid); delta = steric_delta or the radius
     steric_eps0: float = 0.0
@@ -141,7 +157,7 @@ class GenerateConfig:
                      "tolerance", "sample_interval"):
             real(name, 0.0, strict=True)
         real("t_min", 0.0)
-        for name in ("steric_eps0", "steric_delta", "initial_clearance"):
+        for name in ("steric_eps0", "steric_delta", "initial_clearance", "binding_site_width"):
             real(name, 0.0)
         if self.initial_clearance >= 0.5 * self.box:
             raise ValueError(f"initial_clearance ({self.initial_clearance}) must be below box/2")
@@ -151,6 +167,9 @@ class GenerateConfig:
         if self.site_model not in SITE_MODELS:
             raise ValueError(f"site_model must be one of {sorted(SITE_MODELS)}, got "
                              f"{self.site_model!r}")
+        if self.window_rule not in WINDOW_RULES:
+            raise ValueError(f"window_rule must be one of {WINDOW_RULES}, got "
+                             f"{self.window_rule!r}")
         if self.mobility_model not in MOBILITY_MODELS:
             raise ValueError(f"mobility_model must be one of {MOBILITY_MODELS}, got "
                              f"{self.mobility_model!r}")
@@ -324,6 +343,9 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     extra = {}
     if cfg.site_model == "one_link_per_pair":
         extra["max_links_per_site"] = cfg.max_links_per_site or None
+    elif cfg.site_model == "site_capacity":
+        extra.update(site_spacing=cfg.length / (cfg.n_uniform - 1),
+                     binding_site_width=cfg.binding_site_width, window_rule=cfg.window_rule)
     kin = SITE_MODELS[cfg.site_model](np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s,
                                       cfg.k_off_s, cfg.kT, cfg.crosslink_stiffness,
                                       cfg.rest_length, seed=s_kin, **extra)
@@ -403,6 +425,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         "crosslink_stiffness": cfg.crosslink_stiffness, "construction_dt": cfg.dt,
         "brownian_mobility_model": cfg.mobility_model, "linker_site_model": cfg.site_model,
         "max_links_per_site": int(cfg.max_links_per_site),
+        "binding_site_width": cfg.binding_site_width, "window_rule": cfg.window_rule,
+        "linker_site_capacity": int(getattr(kin, "capacity", 0)),
         "construction_steric_eps0": cfg.steric_eps0,
         "construction_steric_delta": steric_delta if cfg.steric_eps0 > 0 else 0.0,
         "initial_clearance": cfg.initial_clearance,
