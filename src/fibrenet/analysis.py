@@ -54,6 +54,12 @@ __all__ = [
     "lissajous",
     "hypothesised_double",
     "analyse_run",
+    "ExtremumCounts",
+    "lissajous_extrema",
+    "cycle_moduli",
+    "transient_cycles",
+    "initial_stress",
+    "signature_metrics",
 ]
 
 #: relative tolerance on the time step (uniformity and whole samples per period)
@@ -688,4 +694,292 @@ def analyse_run(ds: xr.Dataset, n_cycles=5, n_modes=10, n_harmonics=5) -> xr.Dat
             "G'_n = b_n, G''_n = a_n"
         ),
     )
+    return out
+
+
+# --------------------------------------------------------------------------
+# the paper's signatures (per run)
+# --------------------------------------------------------------------------
+
+#: default prominence of a counted extremum, as a fraction of the cycle's
+#: peak-to-peak stress range
+EXTREMUM_PROMINENCE = 0.05
+#: default band of the transient length: per-cycle G'_1 within this fraction
+#: of its final value
+TRANSIENT_RTOL = 0.01
+
+
+class ExtremumCounts(NamedTuple):
+    """Prominent local extrema of the stress over the last cycle (leading shape of
+    the input).  ``*_loading``: where the strain increases (``cos(omega t) > 0``),
+    ``*_unloading``: where it decreases."""
+
+    maxima_loading: np.ndarray
+    maxima_unloading: np.ndarray
+    minima_loading: np.ndarray
+    minima_unloading: np.ndarray
+
+    @property
+    def maxima(self) -> np.ndarray:
+        return self.maxima_loading + self.maxima_unloading
+
+    @property
+    def minima(self) -> np.ndarray:
+        return self.minima_loading + self.minima_unloading
+
+    @property
+    def double_peak(self) -> np.ndarray:
+        """More than one maximum or more than one minimum in the cycle."""
+        return (self.maxima >= 2) | (self.minima >= 2)
+
+
+def _periodic_prominence(y: np.ndarray, i: int) -> float:
+    """Topographic prominence of the local maximum ``y[i]`` of a periodic sequence:
+    its height above the higher of the lowest points met walking left until a
+    higher sample and right until a sample at least as high (or once round the
+    period).  The asymmetry breaks ties: of two equal peaks one gets the
+    prominence of a single peak, the other only its height above the dip
+    between them."""
+    n = y.size
+    lows = []
+    for step in (-1, 1):
+        low = y[i]
+        for k in range(1, n):
+            v = y[(i + step * k) % n]
+            if v > y[i] or (step == 1 and v == y[i]):
+                break
+            low = min(low, v)
+        lows.append(low)
+    return float(y[i] - max(lows))
+
+
+def _periodic_maxima(y: np.ndarray, min_prominence: float) -> np.ndarray:
+    """Indices of the local maxima of the periodic sequence ``y`` (strictly above
+    the previous sample, at least the next: one index per plateau) whose
+    prominence is at least ``min_prominence``."""
+    prev, nxt = np.roll(y, 1), np.roll(y, -1)
+    cand = np.flatnonzero((y > prev) & (y >= nxt))
+    return np.array([i for i in cand if _periodic_prominence(y, i) >= min_prominence],
+                    dtype=np.int64)
+
+
+def lissajous_extrema(time, stress, frequency=1.0, prominence=EXTREMUM_PROMINENCE):
+    """Count the local maxima and minima of sigma along the last cycle's Lissajous loop.
+
+    The last ``M`` samples (one period) are treated as one periodic sequence
+    (the loop is closed).  A sample is a local maximum if it is above the
+    previous sample and not below the next (one per plateau), and is counted
+    if it lies above the cycle mean and its topographic prominence (height
+    above the higher of the lowest points on either side before a higher
+    sample) is at least ``prominence`` times the peak-to-peak range of the
+    cycle; minima likewise for ``-sigma`` (below the mean).  The mean rule
+    keeps the shallow maximum between two minima (a double minimum) from
+    counting as a peak.  Each extremum belongs to the loading half
+    (``cos(omega t) > 0``, strain increasing) or the unloading half.  A
+    single-peaked loop has one maximum and one minimum per cycle; a
+    double-peaked loop (the paper's Figs. 3, 5, 6) two or more.
+
+    Parameters
+    ----------
+    time : array_like (n_time,), or None with a DataArray stress
+    stress : array_like (..., n_time), or xarray.DataArray
+    frequency : float
+    prominence : float
+        Relative prominence threshold, in ``(0, 1]``.
+
+    Returns
+    -------
+    ExtremumCounts
+        Integer arrays of the leading shape (a constant cycle: all zero).
+    """
+    frequency = _positive_scalar(frequency, "frequency")
+    prominence = _positive_scalar(prominence, "prominence")
+    if prominence > 1.0:
+        raise ValueError(f"prominence must be in (0, 1], got {prominence!r}")
+    time, stress = _as_time_last(time, stress)
+    m = _samples_per_cycle(time, frequency)
+    if time.size < m:
+        raise ValueError(f"series holds {time.size} samples, fewer than one cycle ({m})")
+    t = time[-m:]
+    y_all = stress[..., -m:]
+    loading = np.cos(2.0 * np.pi * frequency * t) > 0.0
+    lead = y_all.shape[:-1]
+    out = np.zeros((4,) + lead, dtype=np.int64)
+    for idx in np.ndindex(*lead):
+        y = y_all[idx]
+        span = float(np.max(y) - np.min(y))
+        if not np.all(np.isfinite(y)):
+            out[(slice(None),) + idx] = -1
+            continue
+        if span == 0.0:
+            continue
+        mean = float(np.mean(y))
+        for k, sign in ((0, 1.0), (2, -1.0)):
+            ext = _periodic_maxima(sign * y, prominence * span)
+            ext = ext[sign * y[ext] > sign * mean]
+            out[(k,) + idx] = np.count_nonzero(loading[ext])
+            out[(k + 1,) + idx] = np.count_nonzero(~loading[ext])
+    return ExtremumCounts(*out)
+
+
+def cycle_moduli(time, stress, amplitude, frequency=1.0):
+    """``G'_1`` and ``G''_1`` of every whole cycle, counted back from the last sample.
+
+    Parameters
+    ----------
+    time, stress, amplitude, frequency
+        As :func:`fourier_coefficients`.
+
+    Returns
+    -------
+    storage, loss : ndarray (..., n_whole_cycles)
+        ``b_1`` and ``a_1`` of ``stress / amplitude`` over each block of ``M``
+        consecutive samples (exact for a periodic signal whatever the block's
+        start), oldest first; the last block ends at the last sample, a
+        leading remainder of fewer than ``M`` samples is skipped.
+    """
+    amplitude = _positive_scalar(amplitude, "amplitude")
+    frequency = _positive_scalar(frequency, "frequency")
+    time, stress = _as_time_last(time, stress)
+    m = _samples_per_cycle(time, frequency)
+    k = time.size // m
+    if k < 1:
+        raise ValueError(f"series holds {time.size} samples, fewer than one cycle ({m})")
+    start = time.size - k * m
+    t = time[start:].reshape(k, m)
+    s = stress[..., start:].reshape(stress.shape[:-1] + (k, m)) / amplitude
+    phase = 2.0 * np.pi * frequency * t
+    storage = (2.0 / m) * np.sum(s * np.sin(phase), axis=-1)
+    loss = (2.0 / m) * np.sum(s * np.cos(phase), axis=-1)
+    return storage, loss
+
+
+def transient_cycles(per_cycle, rtol=TRANSIENT_RTOL) -> np.ndarray:
+    """Transient length: the number of leading cycles after which a per-cycle
+    quantity stays within ``rtol`` of its final (last-cycle) value.
+
+    Parameters
+    ----------
+    per_cycle : array_like (..., n_cycles)
+        E.g. ``cycle_moduli(...)[0]``, oldest cycle first.
+    rtol : float
+
+    Returns
+    -------
+    ndarray of int (...)
+        ``c`` such that cycles ``c + 1 .. n`` (counting from 1) are all within
+        ``rtol |final|`` of the final value and cycle ``c`` is not: 0 for a run
+        periodic from its first cycle, ``n - 1`` if only the last cycle
+        qualifies; -1 where the values are not finite.
+    """
+    rtol = _positive_scalar(rtol, "rtol")
+    v = np.asarray(per_cycle, dtype=float)
+    if v.ndim < 1 or v.shape[-1] < 1:
+        raise ValueError("per_cycle must have at least one cycle on its last axis")
+    final = v[..., -1:]
+    outside = np.abs(v - final) > rtol * np.abs(final)
+    n = v.shape[-1]
+    # index of the last cycle outside the band, plus one (0 if none)
+    last_out = np.where(outside.any(axis=-1),
+                        n - np.argmax(outside[..., ::-1], axis=-1), 0)
+    return np.where(np.all(np.isfinite(v), axis=-1), last_out, -1).astype(np.int64)
+
+
+def initial_stress(time, stress):
+    """Stress at ``t = 0``: the sample there, else the straight line through the
+    first two samples evaluated at 0 (error ``O(t_1 t_2 sigma'')``).
+
+    The runs sample the stress at the end of each sampling interval (first
+    sample at ``t = 1/M``), so this is ``sigma(0+)``: the prestress left by the
+    construction plus the instantaneous viscous response to the start of the
+    shear rate.
+    """
+    time, stress = _as_time_last(time, stress)
+    if time.size < 2:
+        raise ValueError("time must hold at least 2 samples")
+    t1, t2 = time[0], time[1]
+    if t1 == 0.0:
+        return stress[..., 0].copy()
+    return stress[..., 0] - (stress[..., 1] - stress[..., 0]) * t1 / (t2 - t1)
+
+
+#: name -> (long_name, units) of the variables written by signature_metrics
+_SIGNATURE_ATTRS = {
+    "loss_ratio": ("G''_1 / G'_1 = a_1 / b_1 over the analysed cycles", "1"),
+    "n_maxima_loading": ("prominent local maxima of sigma, last cycle, strain increasing",
+                         "1"),
+    "n_maxima_unloading": ("prominent local maxima of sigma, last cycle, strain decreasing",
+                           "1"),
+    "n_minima_loading": ("prominent local minima of sigma, last cycle, strain increasing",
+                         "1"),
+    "n_minima_unloading": ("prominent local minima of sigma, last cycle, strain decreasing",
+                           "1"),
+    "double_peak": ("1 if the last cycle has two or more prominent maxima or minima", "1"),
+    "transient_cycles": ("cycles after which per-cycle G'_1 stays within the band of its "
+                         "last-cycle value (-1: not finite)", "1"),
+    "stress_t0": ("stress at t = 0+ (first samples extrapolated; not normalised)", "mu f"),
+    "mean_stress": (f"cycle mean a_0 / 2 over the analysed cycles {_NORM}", _STRESS_UNIT),
+}
+
+
+def signature_metrics(stress, frequency=1.0, n_cycles=5, amplitude=None,
+                      prominence=EXTREMUM_PROMINENCE, rtol=TRANSIENT_RTOL) -> xr.Dataset:
+    """The paper's signatures of each run of a stack of stress series.
+
+    Parameters
+    ----------
+    stress : xarray.DataArray (..., time)
+        Shear stress; the strain amplitude is taken from an ``amplitude``
+        coordinate (dimension or scalar) unless ``amplitude`` is given.
+    frequency : float
+    n_cycles : int
+        Trailing cycles of the Fourier window (``loss_ratio``, ``mean_stress``).
+    prominence, rtol : float
+        See :func:`lissajous_extrema` and :func:`transient_cycles`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``loss_ratio``, ``n_maxima_loading``, ``n_maxima_unloading``,
+        ``n_minima_loading``, ``n_minima_unloading``, ``double_peak``,
+        ``transient_cycles``, ``stress_t0``, ``mean_stress`` with the
+        non-time dimensions of ``stress``; attributes record ``prominence``
+        and ``transient_rtol``.
+    """
+    if not isinstance(stress, xr.DataArray) or "time" not in stress.dims:
+        raise ValueError("stress must be an xarray.DataArray with a 'time' dimension")
+    stress = stress.transpose(..., "time")
+    time = np.asarray(stress["time"].values, dtype=float)
+    if amplitude is None:
+        if "amplitude" not in stress.coords:
+            raise ValueError("stress has no 'amplitude' coordinate; pass amplitude")
+        amp = stress["amplitude"].broadcast_like(stress.isel(time=0, drop=True)).values
+    else:
+        amp = np.full(stress.shape[:-1], _positive_scalar(amplitude, "amplitude"))
+    amp = np.asarray(amp, dtype=float)
+    if np.any(~(amp > 0)):
+        raise ValueError("amplitude must be positive")
+    values = np.asarray(stress.values, dtype=float)
+    dims = stress.dims[:-1]
+    coords = {k: v for k, v in stress.coords.items() if "time" not in v.dims}
+    # amplitude 1 and divide after: every quantity below is linear in 1/amplitude
+    fc = fourier_coefficients(time, values, 1.0, frequency, n_cycles, n_modes=1)
+    storage_c, _ = cycle_moduli(time, values, 1.0, frequency)
+    ext = lissajous_extrema(time, values, frequency, prominence)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = fc.a[..., 1] / fc.b[..., 1]
+    data = {
+        "loss_ratio": ratio,
+        "n_maxima_loading": ext.maxima_loading, "n_maxima_unloading": ext.maxima_unloading,
+        "n_minima_loading": ext.minima_loading, "n_minima_unloading": ext.minima_unloading,
+        "double_peak": np.where(ext.maxima_loading < 0, -1, ext.double_peak.astype(np.int64)),
+        "transient_cycles": transient_cycles(storage_c, rtol),
+        "stress_t0": initial_stress(time, values),
+        "mean_stress": 0.5 * fc.a[..., 0] / amp,
+    }
+    out = xr.Dataset(coords=coords)
+    for name, (long_name, units) in _SIGNATURE_ATTRS.items():
+        out[name] = (dims, np.asarray(data[name]), {"long_name": long_name, "units": units})
+    out["transient_cycles"].attrs["band"] = rtol
+    out.attrs.update(prominence=prominence, transient_rtol=rtol)
     return out
