@@ -72,3 +72,28 @@ def test_collect_rejects_unlabelled_run(tmp_path):
               ShearConfig(amplitude=0.1, cycles=0.1, dt=1e-2, samples_per_cycle=10))
     with pytest.raises(ValueError, match="variant"):
         collect_runs([tmp_path / "r.nc"])
+
+
+def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
+    from fibrenet.collect import metrics_table
+    from fibrenet.connectivity import connectivity
+    from fibrenet.network import Network
+
+    d, paths = run_files
+    an = analyse_collection(collect_runs(paths), n_cycles=1)
+    for name in ("loss_ratio", "double_peak", "transient_cycles", "stress_t0", "mean_stress",
+                 "loss_ratio_g0", "loss_ratio_g1", "G1_storage_g0", "double_peak_g1",
+                 "network_links_per_fibre", "network_coordination"):
+        assert name in an, name
+    # the shear stress is the sum of the subnetworks' (linear analysis): G'_1 adds up
+    np.testing.assert_allclose(an.G1_storage_g0 + an.G1_storage_g1, an.G1_storage,
+                               rtol=1e-10, atol=1e-10 * float(abs(an.G1_storage).max()))
+    np.testing.assert_allclose(an.loss_ratio, an.G1_loss / an.G1_storage, rtol=1e-12)
+    net = Network.load(d / "net.nc")
+    c = connectivity(net.link_fibres, net.n_fibres, net.groups)
+    assert float(an.network_links_per_fibre.sel(seed=7)) == c["links_per_fibre"]
+    assert float(an.network_coordination.sel(seed=7)) == c["coordination"]
+    # one seed: no variance decomposition; one row per run in the table
+    assert not [v for v in an.data_vars if v.startswith("variance_")]
+    table = metrics_table(an)
+    assert len(table) == 4 * 2 * 2 and "double_peak_g0" in table.columns

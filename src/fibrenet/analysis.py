@@ -60,6 +60,7 @@ __all__ = [
     "transient_cycles",
     "initial_stress",
     "signature_metrics",
+    "subnetwork_signatures",
 ]
 
 #: relative tolerance on the time step (uniformity and whole samples per period)
@@ -982,4 +983,43 @@ def signature_metrics(stress, frequency=1.0, n_cycles=5, amplitude=None,
         out[name] = (dims, np.asarray(data[name]), {"long_name": long_name, "units": units})
     out["transient_cycles"].attrs["band"] = rtol
     out.attrs.update(prominence=prominence, transient_rtol=rtol)
+    return out
+
+
+def subnetwork_signatures(stress, frequency=1.0, n_cycles=5, group_dim="group",
+                          **kwargs) -> xr.Dataset:
+    """:func:`signature_metrics` and ``G1_storage``, ``G1_loss`` of each subnetwork.
+
+    Parameters
+    ----------
+    stress : xarray.DataArray (..., group, ..., time)
+        Shear stress of each subnetwork, with an ``amplitude`` coordinate.
+    frequency, n_cycles, **kwargs
+        As :func:`signature_metrics`.
+
+    Returns
+    -------
+    xarray.Dataset
+        The variables of :func:`signature_metrics` and ``G1_storage``,
+        ``G1_loss`` (``b_1``, ``a_1``; stress unit) for label ``k`` named
+        ``<name>_g<k>``, over the other non-time dimensions.
+    """
+    if group_dim not in stress.dims:
+        raise ValueError(f"stress has no {group_dim!r} dimension")
+    sig = signature_metrics(stress, frequency, n_cycles, **kwargs)
+    s = stress.transpose(..., "time")
+    amp = s["amplitude"].broadcast_like(s.isel(time=0, drop=True)).values
+    fc = fourier_coefficients(s["time"].values, s.values, 1.0, frequency, n_cycles, 1)
+    dims = s.dims[:-1]
+    for name, field, long_name in (("G1_storage", fc.b, "first-harmonic storage modulus "
+                                    f"G'_1 = b_1 {_NORM}"),
+                                   ("G1_loss", fc.a, "first-harmonic loss modulus "
+                                    f"G''_1 = a_1 {_NORM}")):
+        sig[name] = (dims, field[..., 1] / amp, {"long_name": long_name, "units": _STRESS_UNIT})
+    out = xr.Dataset(attrs=sig.attrs)
+    for k in sig[group_dim].values:
+        part = sig.sel({group_dim: k}, drop=True)
+        for name, var in part.data_vars.items():
+            out[f"{name}_g{int(k)}"] = var.assign_attrs(
+                long_name=f"{var.attrs['long_name']}, subnetwork {int(k)}")
     return out

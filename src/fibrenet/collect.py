@@ -17,9 +17,12 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .analysis import analyse_run, hypothesised_double
+from .analysis import (analyse_run, hypothesised_double, signature_metrics,
+                       subnetwork_signatures)
+from .connectivity import connectivity
 from .provenance import provenance
 from .shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
+from .variance import variance_decomposition
 
 __all__ = ["collect_runs", "analyse_collection", "metrics_table", "HYPOTHESISED"]
 
@@ -142,11 +145,17 @@ def _network_arrays(networks: dict, seeds: list) -> xr.Dataset:
     nn = max(n.n_tangent + 1 for n in loaded.values())
     pos = np.full((len(seeds), nf, nn, 3), np.nan)
     grp = np.full((len(seeds), nf), -1, dtype=np.int64)
+    conn = {}
     for s, net in loaded.items():
         k = seeds.index(s)
         pos[k, :net.n_fibres, :net.n_tangent + 1] = net.positions
         grp[k, :net.n_fibres] = net.groups
+        for name, v in connectivity(net.link_fibres, net.n_fibres, net.groups).items():
+            conn.setdefault(name, np.full(len(seeds), np.nan))[k] = v
     return xr.Dataset({
+        **{f"network_{name}": ("seed", v, {"long_name": f"{name.replace('_', ' ')} of the "
+                                                        "network (fibrenet.connectivity)",
+                                            "units": "1"}) for name, v in conn.items()},
         "network_positions": (("seed", "fibre", "node", "xyz"), pos,
                               {"long_name": "initial network node positions (unwrapped)",
                                "units": "l"}),
@@ -180,16 +189,21 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     runs = runs.assign_coords(variant=np.array(runs.variant.values, dtype=object))
     shear = runs.shear_stress
     total = runs.stress.sum(("group", "mechanism"), skipna=False)
-    extra_s, extra_t = [], []
+    by_group = runs.stress.sel(i="f", j="g", drop=True).sum("mechanism", skipna=False)
+    extra_s, extra_t, extra_g = [], [], []
     for name, (a, b) in HYPOTHESISED.items():
         if a in runs.variant.values and b in runs.variant.values:
             extra_s.append(hypothesised_double(shear.sel(variant=a), shear.sel(variant=b))
                            .expand_dims(variant=[name]))
             extra_t.append(hypothesised_double(total.sel(variant=a), total.sel(variant=b))
                            .expand_dims(variant=[name]))
+            extra_g.append(hypothesised_double(by_group.sel(variant=a),
+                                               by_group.sel(variant=b))
+                           .expand_dims(variant=[name]))
     if extra_s:
         shear = xr.concat([shear] + extra_s, dim="variant")
         total = xr.concat([total] + extra_t, dim="variant")
+        by_group = xr.concat([by_group] + extra_g, dim="variant")
     parts = []
     for amp in shear.amplitude.values:
         sub = xr.Dataset({"shear_stress": shear.sel(amplitude=amp, drop=True)},
@@ -197,6 +211,11 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
         res = analyse_run(sub, n_cycles=use, n_modes=n_modes)
         parts.append(res.expand_dims(amplitude=[float(amp)]))
     out = xr.concat(parts, dim="amplitude", combine_attrs="drop_conflicts")
+    # the paper's signatures, total and per subnetwork; the network's connectivity
+    out = out.merge(signature_metrics(shear, freq, use), combine_attrs="override")
+    out = out.merge(subnetwork_signatures(by_group, freq, use), combine_attrs="override")
+    out = out.merge(runs[[v for v in runs.data_vars if v.startswith("network_")
+                          and runs[v].dims == ("seed",)]])
     last = t > t[-1] - use / freq + 0.5 * dt
     n1 = (total.sel(i="f", j="f") - total.sel(i="g", j="g")).isel(time=last).mean("time")
     n2 = (total.sel(i="g", j="g") - total.sel(i="v", j="v")).isel(time=last).mean("time")
@@ -206,6 +225,7 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     out["N2"] = n2.drop_vars(["i", "j"], errors="ignore").assign_attrs(
         long_name="second normal stress difference sigma_gg - sigma_vv, cycle mean",
         units="mu f")
+    out = out.merge(variance_decomposition(out))
     out = out.transpose("variant", "amplitude", "direction", "seed", ...)
     out.attrs.update(provenance(config={"n_cycles": use, "n_modes": n_modes}))
     out.attrs.update({"title": "fibrenet analysis", "n_cycles": use, "frequency": freq})
@@ -214,6 +234,7 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
 
 def metrics_table(analysis: xr.Dataset) -> pd.DataFrame:
     """Tidy table of the scalar metrics: one row per (variant, amplitude, direction, seed)."""
-    scalars = [n for n, v in analysis.data_vars.items() if "mode" not in v.dims]
+    scalars = [n for n, v in analysis.data_vars.items()
+               if set(v.dims) <= {"variant", "amplitude", "direction", "seed"}]
     df = analysis[scalars].to_dataframe().reset_index()
     return df.dropna(how="all", subset=scalars)
