@@ -83,7 +83,7 @@ def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
     an = analyse_collection(collect_runs(paths), n_cycles=1)
     for name in ("loss_ratio", "double_peak", "transient_cycles", "stress_t0", "mean_stress",
                  "loss_ratio_g0", "loss_ratio_g1", "G1_storage_g0", "double_peak_g1",
-                 "network_links_per_fibre", "network_coordination"):
+                 "network_links_per_fibre", "network_coordination", "N1_harmonic2"):
         assert name in an, name
     # the shear stress is the sum of the subnetworks' (linear analysis): G'_1 adds up
     np.testing.assert_allclose(an.G1_storage_g0 + an.G1_storage_g1, an.G1_storage,
@@ -93,6 +93,12 @@ def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
     c = connectivity(net.link_fibres, net.n_fibres, net.groups)
     assert float(an.network_links_per_fibre.sel(seed=7)) == c["links_per_fibre"]
     assert float(an.network_coordination.sel(seed=7)) == c["coordination"]
+    from fibrenet.analysis import normal_stress_harmonics
+    runs = collect_runs(paths)
+    one = runs.stress.sel(variant="double_10_2", amplitude=1.0, direction="z", seed=7)
+    h1, _ = normal_stress_harmonics(None, one.sum(("group", "mechanism")), n_cycles=1)
+    assert float(an.N1_harmonic2.sel(variant="double_10_2", amplitude=1.0, direction="z",
+                                     seed=7)) == pytest.approx(h1.magnitude[2], rel=1e-12)
     # one seed: no variance decomposition; one row per run in the table
     assert not [v for v in an.data_vars if v.startswith("variance_")]
     table = metrics_table(an)

@@ -128,3 +128,27 @@ def test_signature_metrics_dataset():
     # sigma(0+) of the first run: 0.05 (g1pp + offset), to O(dt^2) of the line fit
     assert ds.stress_t0.values[0] == pytest.approx(0.05 * (g1pp + offset), abs=0.05 * 3 * W**2 / M**2)
     assert ds.loss_ratio.attrs["units"] == "1" and ds.attrs["prominence"] == 0.05
+
+
+def test_normal_stress_harmonics_recover_mean_and_second_harmonic():
+    from fibrenet.analysis import normal_stress_differences, normal_stress_harmonics
+
+    t = times(6)
+    p = W * t
+    sig = np.zeros(t.shape + (3, 3))
+    # N1 = 0.3 + 0.2 cos 2p - 0.1 sin 2p, N2 = -0.05 + 0.04 cos 2p (plus odd shear terms)
+    sig[:, 0, 0] = 1.0 + 0.3 + 0.2 * np.cos(2 * p) - 0.1 * np.sin(2 * p)
+    sig[:, 1, 1] = 1.0
+    sig[:, 2, 2] = 1.0 + 0.05 - 0.04 * np.cos(2 * p)
+    sig[:, 0, 1] = sig[:, 1, 0] = np.sin(p)
+    n1, n2 = normal_stress_harmonics(t, sig)
+    np.testing.assert_allclose(n1.a[:3], [0.6, 0.0, 0.2], atol=1e-12)
+    np.testing.assert_allclose(n1.b[:3], [0.0, 0.0, -0.1], atol=1e-12)
+    np.testing.assert_allclose(n2.a[:3], [-0.1, 0.0, 0.04], atol=1e-12)
+    assert n1.magnitude[2] == pytest.approx(math.hypot(0.2, 0.1), abs=1e-12)
+    m1, m2 = normal_stress_differences(t, sig)
+    assert m1 == pytest.approx(n1.a[0] / 2, abs=1e-12) and m2 == pytest.approx(n2.a[0] / 2,
+                                                                                abs=1e-12)
+    # flow z, gradient x (vorticity y): the axes pick the components
+    n1z, _ = normal_stress_harmonics(t, sig, flow_axis=2, gradient_axis=0)
+    np.testing.assert_allclose(n1z.a[2], -0.04 - 0.2, atol=1e-12)

@@ -61,6 +61,7 @@ __all__ = [
     "initial_stress",
     "signature_metrics",
     "subnetwork_signatures",
+    "normal_stress_harmonics",
 ]
 
 #: relative tolerance on the time step (uniformity and whole samples per period)
@@ -1023,3 +1024,51 @@ def subnetwork_signatures(stress, frequency=1.0, n_cycles=5, group_dim="group",
             out[f"{name}_g{int(k)}"] = var.assign_attrs(
                 long_name=f"{var.attrs['long_name']}, subnetwork {int(k)}")
     return out
+
+
+def normal_stress_harmonics(time, stress_tensor, frequency=1.0, n_cycles=5, n_modes=4,
+                            flow_axis=0, gradient_axis=1):
+    """Fourier coefficients of the normal stress differences over the last cycles.
+
+    ``N1(t) = sigma_ff - sigma_gg`` and ``N2(t) = sigma_gg - sigma_vv`` are even
+    in the strain, so a response periodic in the strain has only even
+    harmonics: ``N(t) = c_0/2 + sum_{n even} [c_n cos(n omega t) + d_n sin(n
+    omega t)]``, the mean ``c_0/2`` (what :func:`normal_stress_differences`
+    returns) and the second harmonic ``c_2, d_2`` the leading terms (both
+    ``O(gamma_0^2)`` for small amplitude).
+
+    Parameters
+    ----------
+    time, stress_tensor, frequency, n_cycles, flow_axis, gradient_axis
+        As :func:`normal_stress_differences`.
+    n_modes : int
+        Highest mode returned.
+
+    Returns
+    -------
+    N1, N2 : FourierCoefficients
+        ``a`` (cosine), ``b`` (sine), ``magnitude`` of shape ``(..., n_modes + 1)``
+        in the stress unit, NOT normalised by the strain amplitude.
+    """
+    axes = (flow_axis, gradient_axis)
+    if any(isinstance(i, bool) or i not in (0, 1, 2) for i in axes) or flow_axis == gradient_axis:
+        raise ValueError(
+            f"flow_axis and gradient_axis must be distinct indices in 0..2, got {axes}"
+        )
+    vorticity_axis = 3 - flow_axis - gradient_axis
+    if isinstance(stress_tensor, xr.DataArray):
+        if stress_tensor.ndim < 3 or "time" in stress_tensor.dims[-2:]:
+            raise ValueError("stress_tensor DataArray must end with its two component dimensions")
+        comp = stress_tensor.dims[-2:]
+        stress_tensor = stress_tensor.transpose(..., "time", *comp)
+        if time is None:
+            time = stress_tensor["time"].values
+        stress_tensor = stress_tensor.values
+    tensor = np.asarray(stress_tensor, dtype=float)
+    if tensor.ndim < 3 or tensor.shape[-2:] != (3, 3):
+        raise ValueError(f"stress_tensor must have shape (..., n_time, 3, 3), got {tensor.shape}")
+    d = np.diagonal(tensor, axis1=-2, axis2=-1)                   # (..., n_time, 3)
+    n1 = d[..., flow_axis] - d[..., gradient_axis]
+    n2 = d[..., gradient_axis] - d[..., vorticity_axis]
+    return (fourier_coefficients(time, n1, 1.0, frequency, n_cycles, n_modes),
+            fourier_coefficients(time, n2, 1.0, frequency, n_cycles, n_modes))

@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .analysis import (analyse_run, hypothesised_double, signature_metrics,
-                       subnetwork_signatures)
+from .analysis import (analyse_run, hypothesised_double, normal_stress_harmonics,
+                       signature_metrics, subnetwork_signatures)
 from .connectivity import connectivity
 from .provenance import provenance
 from .shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
@@ -225,6 +225,11 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     out["N2"] = n2.drop_vars(["i", "j"], errors="ignore").assign_attrs(
         long_name="second normal stress difference sigma_gg - sigma_vv, cycle mean",
         units="mu f")
+    tensor = total.transpose(..., "time", "i", "j")
+    for name, fc in zip(("N1", "N2"), normal_stress_harmonics(None, tensor, freq, use, 2)):
+        out[f"{name}_harmonic2"] = (tensor.dims[:-3], fc.magnitude[..., 2], {
+            "long_name": f"{name}: amplitude of its second harmonic (not normalised)",
+            "units": "mu f"})
     out = out.merge(variance_decomposition(out))
     out = out.transpose("variant", "amplitude", "direction", "seed", ...)
     out.attrs.update(provenance(config={"n_cycles": use, "n_modes": n_modes}))
