@@ -322,3 +322,25 @@ def test_bad_arguments_name_the_field():
         SiteCapacityKinetics(np.zeros((1, 2, 3)) + [[0.1, 0.1, 0.1], [0.11, 0.1, 0.1]], 1.0,
                              1, 1, 1, 1, KT, KC, ELL, site_spacing=0.5).set_state(
                                  [0, 0], [[0, 1]])
+
+
+def test_capacity_one_is_the_exclusive_model_with_doubled_release():
+    """C = 1 on two in-window sites: the states E, A, B, S2, D of the exclusive model
+    (tests/test_kinetics.py) with weights (1, x, x, x^2, 2 x k_on_s' w / k_off_s')
+    for the exclusive rates k_on_s' = k_on_s ds, k_off_s' = 2 k_off_s."""
+    a = np.array([0.5, 0.5, 0.5])
+    X = np.stack([a, a + [ELL + 0.004, 0, 0]])[:, None, :]
+    kin = make(X, 1.5, TRI_RATES, ds=0.5, width=0.5)
+    assert kin.capacity == 1
+    pairs = window_pairs(X.reshape(-1, 3), fibre_of(kin), 1.5, kin.r_min, kin.r_max)
+    ps = per_site(TRI_RATES, 0.5)
+    states = capacity_state_space(2, pairs, ps, 1, KC, ELL, KT)
+    pi = capacity_product_weights(states, pairs, ps, KC, ELL, KT)
+    by = {s: p for s, p in zip(states, pi)}
+    x = ps["k_on_site"] / ps["k_off"]
+    w = math.exp(-KC * 0.004 ** 2 / (2 * KT))
+    expect = {((0, 0), ()): 1.0, ((1, 0), ()): x, ((0, 1), ()): x, ((1, 1), ()): x * x,
+              ((0, 0), (((0, 1), 1),)): 2 * x * ps["k_on_s_site"] * w / (2 * ps["k_off_s"])}
+    assert set(by) == set(expect)
+    for s, v in expect.items():
+        assert by[s] == pytest.approx(v, rel=1e-13)
