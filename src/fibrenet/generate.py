@@ -14,7 +14,7 @@ Procedure (``generate_network``)
      (:class:`fibrenet.kinetics.LinkerKinetics`, Gillespie) on the site
      positions of the new configuration.  The kinetics object is built once;
      its site positions are updated every step and its candidate pairs
-     (periodic k-d tree, binding window ``|r - ell| <= 2 sqrt(kT/K_c)``)
+     (periodic k-d tree, the binding window of the site model: see ``docs/kinetics.md``)
      rebuilt every ``rebuild_every`` steps (default 1: exact pairs at every
      step).  Existing links and singly bound linkers are kept across
      rebuilds (the site states are not touched).  A link's image shift is the

@@ -1,6 +1,10 @@
 """Cross-linker binding kinetics on fixed fibres (MODEL.md section 5).
 
-Three site models share the candidate search and the link table:
+Four site models (compared in ``docs/kinetics.md``) share the candidate
+search and the link table.  :class:`SiteCapacityKinetics` is the occupancy
+rule of Maxian's slender-body code: every bound end, dangling ones included,
+counts against a per-site capacity ``ceil(ds / w)``, and two sites may be
+joined by several links.  The other three:
 :class:`OneLinkPerPairKinetics` (the construction default, with at most 3
 links per site: any number of dangling, singly bound linkers per site, at
 most one link per pair of sites), :class:`OneLinkPerSiteKinetics` (at most
