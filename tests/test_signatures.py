@@ -128,6 +128,7 @@ def test_signature_metrics_dataset():
     # sigma(0+) of the first run: 0.05 (g1pp + offset), to O(dt^2) of the line fit
     assert ds.stress_t0.values[0] == pytest.approx(0.05 * (g1pp + offset), abs=0.05 * 3 * W**2 / M**2)
     assert ds.loss_ratio.attrs["units"] == "1" and ds.attrs["prominence"] == 0.05
+    assert ds.double_peak.attrs["prominence"] == 0.05 and ds.transient_cycles.attrs["band"] == 0.01
 
 
 def test_normal_stress_harmonics_recover_mean_and_second_harmonic():

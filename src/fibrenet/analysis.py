@@ -983,6 +983,9 @@ def signature_metrics(stress, frequency=1.0, n_cycles=5, amplitude=None,
     for name, (long_name, units) in _SIGNATURE_ATTRS.items():
         out[name] = (dims, np.asarray(data[name]), {"long_name": long_name, "units": units})
     out["transient_cycles"].attrs["band"] = rtol
+    for name in ("n_maxima_loading", "n_maxima_unloading", "n_minima_loading",
+                 "n_minima_unloading", "double_peak"):
+        out[name].attrs["prominence"] = prominence
     out.attrs.update(prominence=prominence, transient_rtol=rtol)
     return out
 
