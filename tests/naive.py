@@ -16,15 +16,6 @@ import numpy as np
 # ---------------------------------------------------------------------------
 # site-capacity linker kinetics (fibrenet.kinetics.SiteCapacityKinetics)
 # ---------------------------------------------------------------------------
-def min_image_distance(a, b, box):
-    """Smallest |a - b - box n| over the 27 image shifts n in {-1, 0, 1}^3."""
-    best = math.inf
-    for n in itertools.product((-1, 0, 1), repeat=3):
-        d = np.asarray(a, float) - np.asarray(b, float) - box * np.asarray(n, float)
-        best = min(best, math.sqrt(float(d @ d)))
-    return best
-
-
 def window_pairs(sites, fibre_of_site, box, r_min, r_max):
     """All site pairs (s, t), s < t, on different fibres with r_min <= r <= r_max,
     r the smallest distance over the 27 images, and their distances: every
