@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import scipy.sparse as sp
 import xarray as xr
 
 from . import __version__
@@ -24,7 +25,8 @@ from .core.mobility import local_drag_coefficient
 from .core.chebyshev import interpolation_matrix
 from .core.steric_pairs import StericPairList
 from .core.sterics import steric_forces
-from .core.coupled import (build_preconditioner, implicit_link_correction,
+from .core.coarse import CoarseFactor, coarse_operator, rigid_modes
+from .core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_link_correction,
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
 from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
@@ -41,6 +43,8 @@ log = logging.getLogger(__name__)
 
 #: time schemes of `Simulation` (see its docstring)
 TIME_SCHEMES = ("backward_euler", "crank_nicolson", "bdf2")
+#: default `Simulation` ``coarse_refresh`` (PCG iterations)
+COARSE_REFRESH = 0
 
 FIBRE_MECHANISMS = ("constraint", "bending")
 
@@ -283,6 +287,24 @@ class Simulation:
         ``box`` (required then); its stress is the mechanism ``"steric"``
         (after ``"crosslink"``) and `min_steric_distance` records the
         closest approach of quadrature points of different fibres.
+    preconditioner : {"block_jacobi", "additive", "deflated"}
+        Preconditioner of the coupled solve (`core.coupled.pcg`): each
+        fibre's block (block-Jacobi), alone or with a coarse space of
+        per-fibre rigid-body modes (`core.coarse`) added ``"additive"``-ly or
+        ``"deflated"`` (A-DEF2).  The coarse space cuts the iterations with
+        steric contacts about 2.5x (3 modes) to 5x (6 modes), but on the
+        workflow's networks its factor fills in completely and costs more
+        than the iterations it saves (docs/performance.md), hence the
+        default.
+    coarse_modes : {3, 6}
+        Rigid modes per fibre in the coarse space: translations, or
+        translations and rotations.
+    coarse_refresh : int
+        The coarse operator is assembled and factorised again only when the
+        previous coupled solve took more than this many PCG iterations (or
+        did not converge in twice as many with the kept factor; it then
+        repeats with a fresh one); in between the rigid modes are those of the current
+        frames and the factor that of an earlier step.  0: every step.
     theta : float
         Implicitness of ``crank_nicolson`` in [0.5, 1) (a theta-method: the
         assembly configuration is extrapolated to ``t_n + theta dt``).  0.5 is
@@ -302,7 +324,9 @@ class Simulation:
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
                  time_scheme: str = "backward_euler", theta: float = 0.5,
-                 implicit_tension: bool = True, sterics: Sterics | None = None):
+                 implicit_tension: bool = True, sterics: Sterics | None = None,
+                 preconditioner: str = "block_jacobi", coarse_modes: int = 6,
+                 coarse_refresh: int = COARSE_REFRESH):
         X = np.asarray(positions, dtype=float)
         if X.ndim != 3 or X.shape[2] != 3:
             raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
@@ -328,6 +352,21 @@ class Simulation:
                              f"got {ei.shape}")
         if not np.all(np.isfinite(ei)) or np.any(ei < 0):
             raise ValueError("bending_stiffness must be finite and >= 0")
+        if preconditioner not in PRECONDITIONER_MODES:
+            raise ValueError(f"preconditioner must be one of {sorted(PRECONDITIONER_MODES)}, "
+                             f"got {preconditioner!r}")
+        if coarse_modes not in (3, 6):
+            raise ValueError(f"coarse_modes must be 3 or 6, got {coarse_modes!r}")
+        if int(coarse_refresh) != coarse_refresh or coarse_refresh < 0:
+            raise ValueError(f"coarse_refresh must be an integer >= 0, got {coarse_refresh!r}")
+        self.preconditioner = preconditioner
+        self.coarse_modes = int(coarse_modes)
+        self.coarse_refresh = int(coarse_refresh)
+        #: the kept coarse operator (CSC) and its factor, iterations of the
+        #: last two-level solve, and how often the operator was factorised
+        self._coarse = None
+        self._coarse_its = 0
+        self.coarse_factorisations = 0
         if flow is None:
             flow = NoFlow()
         if not isinstance(flow, (NoFlow, SteadyShear, OscillatoryShear)):
@@ -809,6 +848,11 @@ class Simulation:
                  "last_forces": self.last_forces.copy(),
                  "solver_iterations": np.array(self.solver_iterations),
                  "solver_solves": np.array(self.solver_solves)}
+        if self._coarse is not None:
+            # the kept coarse operator: a resumed run preconditions alike
+            E = self._coarse[0]
+            state.update(coarse_data=E.data.copy(), coarse_indices=E.indices.copy(),
+                         coarse_indptr=E.indptr.copy(), coarse_its=np.array(self._coarse_its))
         if self._tau_prev is not None:
             state["tau_prev"] = self._tau_prev.copy()
             state["xmp_prev"] = self._xmp_prev.copy()
@@ -827,6 +871,14 @@ class Simulation:
         self._alpha[:] = state["alpha"]
         self.solver_iterations = int(state["solver_iterations"])
         self.solver_solves = int(state["solver_solves"])
+        if "coarse_data" in state:
+            n = len(state["coarse_indptr"]) - 1
+            E = sp.csc_matrix((np.array(state["coarse_data"]), np.array(state["coarse_indices"]),
+                               np.array(state["coarse_indptr"])), shape=(n, n))
+            self._coarse = (E, CoarseFactor.factorise(E))
+            self._coarse_its = int(state["coarse_its"])
+        else:
+            self._coarse = None
         if "tau_prev" in state:
             self._tau_prev = np.array(state["tau_prev"])
             self._xmp_prev = np.array(state["xmp_prev"])
@@ -862,12 +914,38 @@ class Simulation:
         if bad >= 0:
             raise FibreBlowUp(self.step_count, t0, bad, "preconditioner block not positive "
                                                         "definite")
+        mode = PRECONDITIONER_MODES[self.preconditioner]
         # warm start: the previous step's alpha (the first step: block-Jacobi)
         if self.step_count == 0 or not np.all(np.isfinite(self._alpha)):
             self._alpha[:] = 0.0
-        its, res = pcg(self._A, fibres, hess, J, end_start, ends,
-                       self._rhs, coupling_dt, self._P, self._alpha, self.solver_rtol,
-                       self.solver_max_iter)
+        if not mode:
+            its, res = pcg(self._A, fibres, hess, J, end_start, ends, self._rhs, coupling_dt,
+                           self._P, np.zeros(self._A.shape[:2] + (0,)),
+                           CoarseFactor.empty().arrays, 0, self._alpha, self.solver_rtol,
+                           self.solver_max_iter)
+        else:
+            Z = np.empty(self._A.shape[:2] + (self.coarse_modes,))
+            rigid_modes(self._V, self.coarse_modes, Z)
+            fresh = (self.coarse_refresh == 0 or self._coarse is None
+                     or self._coarse_its > self.coarse_refresh
+                     or self._coarse[0].shape[0] != Z.shape[0] * Z.shape[2])
+            start = None if fresh else self._alpha.copy()
+            while True:
+                if fresh:
+                    E = coarse_operator(self._A, Z, fibres, hess, J, coupling_dt)
+                    self._coarse = (E, CoarseFactor.factorise(E))
+                    self.coarse_factorisations += 1
+                # with a kept factor: at most 2 coarse_refresh iterations
+                cap = self.solver_max_iter if fresh else 2 * self.coarse_refresh
+                its, res = pcg(self._A, fibres, hess, J, end_start, ends, self._rhs,
+                               coupling_dt, self._P, Z, self._coarse[1].arrays, mode,
+                               self._alpha, self.solver_rtol, cap)
+                if its >= 0 or fresh:
+                    break
+                # the kept factor did not do: again from the same start, fresh
+                self._alpha[:] = start
+                fresh = True
+            self._coarse_its = abs(its)
         if its < 0:
             raise FibreBlowUp(self.step_count, t0, -1,
                               f"coupled link solve did not converge: relative residual "

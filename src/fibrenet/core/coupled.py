@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._jit import FASTMATH
+from .coarse import coarse_solve, prolong_add, restrict
 from .dense import cholesky_inplace, cholesky_solve_vec
 
 
@@ -197,12 +198,46 @@ def _dot(a, b):
     return acc
 
 
+#: how `pcg` combines the block-Jacobi blocks with the coarse space of
+#: `core.coarse` (``mode``): none, additive, deflated (A-DEF2)
+PRECONDITIONER_MODES = {"block_jacobi": 0, "additive": 1, "deflated": 2}
+
+
 @njit(cache=True, fastmath=FASTMATH)
-def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter):
+def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
+                     r, z, t, wc, xc, sc):
+    """z = M^-1 r: block-Jacobi ``B^-1 r`` (mode 0); plus ``Z E^-1 Z^T r``
+    (mode 1, additive); or A-DEF2 (mode 2): ``u = B^-1 r``,
+    ``z = u + Z E^-1 Z^T (r - K u)``.  t (nf, na), wc, xc, sc (coarse size):
+    scratch."""
+    _apply_preconditioner(P, r, z)
+    if mode == 0:
+        return
+    if mode == 1:
+        restrict(Z, r, wc)
+    else:
+        nf, na = r.shape
+        _coupled_matvec(A, link_fibres, hess, J, z, dt, end_start, ends, g, t)
+        for f in range(nf):
+            for c in range(na):
+                t[f, c] = r[f, c] - t[f, c]
+        restrict(Z, t, wc)
+    coarse_solve(coarse[0], coarse[1], coarse[2], coarse[3], coarse[4], coarse[5],
+                 coarse[6], coarse[7], wc, xc, sc)
+    prolong_add(Z, xc, z)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x, rtol,
+        max_iter):
     """Preconditioned CG for the coupled system; x holds the initial guess.
 
-    Returns (iterations, relative residual).  The preconditioner P must be
-    factorised by `build_preconditioner`; J holds the site Jacobians.
+    Returns (iterations, relative residual).  The block-Jacobi blocks P must
+    be factorised by `build_preconditioner`; J holds the site Jacobians.
+    ``mode`` (`PRECONDITIONER_MODES`): 0 block-Jacobi alone, 1 and 2 add the
+    coarse space ``Z`` (nf, na, m) with the factor ``coarse``
+    (`core.coarse.CoarseFactor.arrays`) of its operator, additively or
+    deflated (`_apply_two_level`).
     """
     nf, na = rhs.shape
     g = np.empty((link_fibres.shape[0], 3))
@@ -210,6 +245,11 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
     z = np.empty((nf, na))
     p = np.empty((nf, na))
     q = np.empty((nf, na))
+    nc = nf * Z.shape[2] if mode else 0
+    t = np.empty((nf, na) if mode == 2 else (0, 0))
+    wc = np.empty(nc)
+    xc = np.empty(nc)
+    sc = np.empty(nc)
     _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
     for f in range(nf):
         for c in range(na):
@@ -220,7 +260,21 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
     res = np.sqrt(_dot(r, r)) / bnorm
     if res <= rtol:
         return 0, res
-    _apply_preconditioner(P, r, z)
+    if mode == 2:
+        # A-DEF2 needs a start whose residual is orthogonal to the coarse
+        # space: x += Z E^-1 Z^T r
+        restrict(Z, r, wc)
+        coarse_solve(coarse[0], coarse[1], coarse[2], coarse[3], coarse[4], coarse[5],
+                     coarse[6], coarse[7], wc, xc, sc)
+        t[:, :] = 0.0
+        prolong_add(Z, xc, t)
+        _coupled_matvec(A, link_fibres, hess, J, t, dt, end_start, ends, g, q)
+        for f in range(nf):
+            for c in range(na):
+                x[f, c] += t[f, c]
+                r[f, c] -= q[f, c]
+    _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
+                     r, z, t, wc, xc, sc)
     for f in range(nf):
         for c in range(na):
             p[f, c] = z[f, c]
@@ -240,7 +294,8 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
         res = np.sqrt(_dot(r, r)) / bnorm
         if res <= rtol:
             return it, res
-        _apply_preconditioner(P, r, z)
+        _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse,
+                         mode, r, z, t, wc, xc, sc)
         rz_new = _dot(r, z)
         beta = rz_new / rz
         rz = rz_new
