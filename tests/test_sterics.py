@@ -364,3 +364,35 @@ def test_skipping_the_energy_leaves_forces_and_stress_unchanged(kw):
     assert a.energy > 0 and np.isnan(b.energy)
     assert np.array_equal(a.forces, b.forces) and np.array_equal(a.stress, b.stress)
     assert a.min_distance == b.min_distance
+
+
+def test_parallel_pair_sum_does_not_depend_on_the_thread_count():
+    """The pair sum runs in PAIR_CHUNKS fixed chunks (by fibre) reduced in a fixed
+    order: forces, stress, energy, closest approach and contact records are
+    bitwise the same on 1 and 2 threads (every chunk holding pairs), with and
+    without a kept pair list."""
+    import numba
+
+    from fibrenet.core.steric_pairs import StericPairList
+
+    X = random_fibres(120, 11, bend=0.1)
+    a = 0.008
+    n0 = numba.get_num_threads()
+    out = []
+    try:
+        for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(t)
+            plist = StericPairList(2 * a)
+            res = []
+            for g in (0.0, 0.0, 0.3):       # a search, a reuse of the list, a new search
+                r, con = steric_forces(X, DISC, BOX, g, a, 1.0, groups=np.arange(120) % 2,
+                                       n_groups=2, contacts=True, pair_list=plist)
+                res.append((r.forces, r.stress, r.energy, r.min_distance, con.fibres, con.hess,
+                            con.force))
+            out.append(res)
+    finally:
+        numba.set_num_threads(n0)
+    assert np.isfinite(out[0][0][3]) and len(out[0][0][4]) > 20
+    for r1, r2 in zip(*out):
+        for u, v in zip(r1, r2):
+            assert np.array_equal(np.asarray(u), np.asarray(v))

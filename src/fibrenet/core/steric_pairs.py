@@ -450,6 +450,7 @@ class StericPairList:
         self._Y_build = None
         self._g_build = 0.0
         self._buffers = None
+        self._chunk_forces = None
         self.list_skin = 0.0
         self._uses = 0
         self._no_skin_left = 0
@@ -465,6 +466,15 @@ class StericPairList:
             b = self._buffers = (np.empty((n_fine, 3)), np.empty((n_coarse, 3)),
                                  np.empty((n_fine, 3)))
         return b
+
+    def chunk_buffers(self, n_chunks, n_fine):
+        """Per-chunk fine-point force buffers (n_chunks, n_fine, 3) of the
+        parallel pair sum, kept between calls; zero when handed out (the sum
+        leaves them zero)."""
+        F = self._chunk_forces
+        if F is None or F.shape != (n_chunks, n_fine, 3):
+            F = self._chunk_forces = np.zeros((n_chunks, n_fine, 3))
+        return F
 
     def reset(self):
         """Forget the list (the next call searches)."""

@@ -149,8 +149,9 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
     image (``r = Y_P - Y_Q - o``) and the summed force on P's points (F).
     ``rec_int`` needs one row per coarse pair of the list.
 
-    Serial, in the list's order: bitwise deterministic.  ``force_out``
-    (n_fine, 3) is overwritten.  Returns (energy, min distance, number of
+    Serial, in the list's order: bitwise deterministic.  The forces are
+    added to ``force_out`` (n_fine, 3) and the stress to ``stress_out``.
+    Returns (energy, min distance, number of
     contact records); the energy (an erfc per pair) only if
     ``with_energy``, else 0; the min distance is inf if no pair is within
     the cut-off.
@@ -169,10 +170,6 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
     energy = 0.0
     min_d2 = np.inf
     n_rec = 0
-    for p in range(Yf.shape[0]):
-        force_out[p, 0] = 0.0
-        force_out[p, 1] = 0.0
-        force_out[p, 2] = 0.0
     h = -0.5 * inv_vol
     for cp in range(coarse.shape[0]):
         P = coarse[cp, 0]
@@ -314,6 +311,85 @@ def _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, bo
             stress_out[gg, 2, 1] += h * s12
             stress_out[gg, 2, 2] += h * s22
     return energy, math.sqrt(min_d2), n_rec
+
+
+#: fixed number of chunks of the parallel pair sum (`_chunked_forces`): the
+#: numbers depend on it, never on the thread count
+PAIR_CHUNKS = 4
+
+
+@njit(parallel=True, cache=True)
+def _chunked_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group, box, strain,
+                    k_shift, prefactor, delta, r_cut, with_energy, coarse, start, fine_p,
+                    fine_q0, fine_q1, bounds, F, force_out, stress_out, with_contacts, rec_int,
+                    rec_real):
+    """`_listed_forces` in ``PAIR_CHUNKS`` chunks run in parallel, reduced in a fixed order.
+
+    Chunk c sums the coarse pairs ``bounds[c]:bounds[c + 1]`` of the list
+    (those whose P lies on a fixed range of fibres, `_chunk_bounds`) serially,
+    in list order, into its own force buffer ``F[c]`` (zero on entry, zeroed
+    again here), stress, energy and contact records (written at the rows of
+    its own coarse pairs); then every point's force is the sum of the
+    chunks' in chunk order, and the records are packed in chunk order (that
+    is list order, as the serial kernel writes them).  The result depends on
+    the chunks (fixed by the fibres), not on the thread count, and the
+    pairs beyond the cut-off a skin adds are skipped as before: a list with
+    a skin gives the numbers of one without.
+    """
+    n_ch = bounds.shape[0] - 1
+    ng = stress_out.shape[0]
+    energies = np.zeros(n_ch)
+    dmins = np.empty(n_ch)
+    n_recs = np.zeros(n_ch, dtype=np.int64)
+    stresses = np.zeros((n_ch, ng, 3, 3))
+    for c in prange(n_ch):
+        lo = bounds[c]
+        hi = bounds[c + 1]
+        e, d, n = _listed_forces(Yf, weight, fine_s, coarse_fibre, coarse_pos, fibre_group,
+                                 box, strain, k_shift, prefactor, delta, r_cut, with_energy,
+                                 coarse[lo:hi], start[lo:hi + 1], fine_p, fine_q0, fine_q1,
+                                 F[c], stresses[c], with_contacts,
+                                 rec_int[lo:hi] if with_contacts else rec_int,
+                                 rec_real[lo:hi] if with_contacts else rec_real)
+        energies[c] = e
+        dmins[c] = d
+        n_recs[c] = n
+    n_pts = Yf.shape[0]
+    for p in prange(n_pts):
+        for a in range(3):
+            acc = F[0, p, a]
+            F[0, p, a] = 0.0
+            for c in range(1, n_ch):
+                acc += F[c, p, a]
+                F[c, p, a] = 0.0
+            force_out[p, a] = acc
+    energy = 0.0
+    dmin = np.inf
+    n_rec = 0
+    for c in range(n_ch):
+        energy += energies[c]
+        dmin = min(dmin, dmins[c])
+        for g in range(ng):
+            for a in range(3):
+                for b in range(3):
+                    stress_out[g, a, b] += stresses[c, g, a, b]
+        if with_contacts:
+            lo = bounds[c]
+            for k in range(n_recs[c]):
+                for j in range(rec_int.shape[1]):
+                    rec_int[n_rec, j] = rec_int[lo + k, j]
+                for j in range(rec_real.shape[1]):
+                    rec_real[n_rec, j] = rec_real[lo + k, j]
+                n_rec += 1
+    return energy, dmin, n_rec
+
+
+def _chunk_bounds(coarse, coarse_fibre, nf, n_chunks):
+    """Boundaries of the pair-sum chunks in a list sorted by P: chunk c holds
+    the coarse pairs whose P lies on fibres ``[c nf / n, (c + 1) nf / n)``."""
+    fib_p = coarse_fibre[coarse[:, 0]]
+    edges = (np.arange(n_chunks + 1) * nf) // n_chunks
+    return np.searchsorted(fib_p, edges, side="left").astype(np.int64)
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
@@ -651,11 +727,14 @@ def _listed_sum(X, E_fine, w_fine, length, grp, ng, box, strain, prefactor, delt
     else:
         rec_int = np.zeros((0, 7), dtype=np.int64)
         rec_real = np.zeros((0, 15))
-    energy, dmin, n_rec = _listed_forces(Yf, lay.weight, lay.fine_s, lay.coarse_fibre,
-                                         lay.coarse_pos, grp, box, g_r, k_shift, prefactor,
-                                         delta, r_cut, with_energy, lst.coarse, lst.start,
-                                         lst.fine_p, lst.fine_q0, lst.fine_q1, f_pts, stress, with_contacts,
-                                         rec_int, rec_real)
+    F = (pair_list.chunk_buffers(PAIR_CHUNKS, Yf.shape[0])
+         if pair_list is not None and m == m_two else np.zeros((PAIR_CHUNKS, Yf.shape[0], 3)))
+    bounds = _chunk_bounds(lst.coarse, lay.coarse_fibre, nf, PAIR_CHUNKS)
+    energy, dmin, n_rec = _chunked_forces(Yf, lay.weight, lay.fine_s, lay.coarse_fibre,
+                                          lay.coarse_pos, grp, box, g_r, k_shift, prefactor,
+                                          delta, r_cut, with_energy, lst.coarse, lst.start,
+                                          lst.fine_p, lst.fine_q0, lst.fine_q1, bounds, F, f_pts,
+                                          stress, with_contacts, rec_int, rec_real)
     if not with_energy:
         energy = np.nan
     forces = np.empty_like(X)
