@@ -207,3 +207,22 @@ def test_preconditioner_arguments_are_validated():
         fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3, coarse_modes=4)
     with pytest.raises(ValueError, match="coarse_refresh"):
         fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3, coarse_refresh=-1)
+
+
+def test_two_level_solve_does_not_depend_on_the_thread_count():
+    import numba
+
+    net = random_network(24, box=1.0, n_tangent=8, seed=2, link_cutoff=0.15)
+    n0 = numba.get_num_threads()
+    out = []
+    try:
+        for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(t)
+            sim = _sim(net, preconditioner="deflated", coarse_modes=6, coarse_refresh=6)
+            stress = [np.concatenate([f.ravel(), o.ravel()]) for f, o in
+                      (sim.step() for _ in range(10))]
+            out.append((np.array(stress), sim.positions, sim.solver_iterations))
+    finally:
+        numba.set_num_threads(n0)
+    assert out[0][2] == out[1][2]
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
