@@ -29,8 +29,17 @@ triangular solves are serial, in a fixed order.
 Two ways of combining the levels (`core.coupled.pcg`, ``mode``):
 
 * additive: ``M^-1 r = B^-1 r + Z E^-1 Z^T r`` (B the block-Jacobi blocks);
-* deflated (A-DEF2, Tang et al. 2009): ``y = Z E^-1 Z^T r``,
-  ``M^-1 r = B^-1 (r - K y) + y``: one more operator product per iteration.
+* deflated (A-DEF2, Tang et al. 2009): ``u = B^-1 r``,
+  ``M^-1 r = u + Z E^-1 Z^T (r - K u)``, started from ``x0 + Z E^-1 Z^T r0``:
+  one more operator product per iteration, and 2-3x fewer iterations than
+  additive with the same coarse space.  It needs the exact E of the system:
+  with the factor of an earlier step it is not symmetric, and its solves
+  can stall (the additive form stays symmetric positive definite).
+
+A fibre touches about 14 others through links and contacts on the
+workflow's networks, and the factors fill in to about half of a dense LU:
+the factorisation (40 ms with 3 modes, 250 ms with 6 at 300 fibres) costs
+more than the PCG iterations it saves (docs/performance.md).
 """
 
 from __future__ import annotations
