@@ -437,7 +437,7 @@ class LinkerKinetics:
 _U_PER_EVENT = 4
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _pick_dangling(n_single, target):
     """Site of the dangling linker number ``target`` (cumulative over sites)."""
     ns = n_single.shape[0]
@@ -453,7 +453,7 @@ def _pick_dangling(n_single, target):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _exchange_dangling(n_single, birth, v, total_single):
     """A reservoir linker binds the site ``v`` picks (``birth``), or the dangling
     linker ``v`` picks leaves; returns the new number of dangling linkers."""
@@ -465,7 +465,7 @@ def _exchange_dangling(n_single, birth, v, total_single):
     return total_single - 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gillespie_one_link(n_single, partner, src, dst, w2, k_on, k_off, k_on_s, k_off_s,
                         t_start, t_end, u, accumulate, acc_single, acc_single_sq,
                         acc_linked):
@@ -652,7 +652,7 @@ class OneLinkPerSiteKinetics(LinkerKinetics):
 # ---------------------------------------------------------------------------
 # one link per site pair, any number per site (option: "one_link_per_pair")
 # ---------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gillespie_one_link_per_pair(n_single, link_a, link_b, n_links_in, pair_a, pair_b, w,
                                  k_on, k_off, k_on_s, k_off_s, t_start, t_end, u,
                                  max_per_site):
@@ -865,7 +865,7 @@ def site_capacity(site_spacing: float, width: float) -> int:
     return max(1, int(math.ceil(q)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _capacity_sums(n_single, n_ends, src, dst, w2, cap):
     """``(sites with room, dangling linkers, sum of w * n_single over open
     directed candidates)`` of :class:`SiteCapacityKinetics`."""
@@ -883,7 +883,7 @@ def _capacity_sums(n_single, n_ends, src, dst, w2, cap):
     return n_open, total_single, bind
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _capacity_rates(n_single, n_ends, n_links, src, dst, w2, k_on_site, k_off, k_on_s_site,
                     k_off_s, cap):
     """The sums of :func:`_capacity_sums` and the channel rates (birth, death, bind,
@@ -893,7 +893,7 @@ def _capacity_rates(n_single, n_ends, n_links, src, dst, w2, k_on_site, k_off, k
             k_on_s_site * bind, 2.0 * k_off_s * n_links)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gillespie_capacity(n_single, n_ends, link_a, link_b, n_links_in, src, dst, w2,
                         k_on_site, k_off, k_on_s_site, k_off_s, cap, t_start, t_end, u):
     """Direct-method events of the site-capacity model.

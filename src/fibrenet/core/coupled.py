@@ -20,7 +20,9 @@ positive-definite system for all alphas,
 solved by conjugate gradients preconditioned with each fibre's diagonal
 block ``A_f + theta dt sum_{l at f} J_lf^T h_l J_lf`` (Cholesky-factorised).  The
 site Jacobians ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]`` are formed once per
-step (`site_jacobians`, 3 x n_alpha per link end).
+step (`site_jacobians`, 3 x n_alpha per link end).  Optionally (`pcg`'s
+``mode``) a coarse space of per-fibre rigid-body modes (`core.coarse`) is
+added to the block-Jacobi blocks, additively or by deflation.
 
 Every reduction runs in a fixed order, so the iterates (and the answer) do
 not depend on the thread count.
@@ -32,15 +34,16 @@ import numpy as np
 from numba import njit, prange
 
 from ._jit import FASTMATH
+from .coarse import coarse_solve, prolong_add, restrict
 from .dense import cholesky_inplace, cholesky_solve_vec
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _kc(c, n_tan):
     return c // 2 if c < 2 * n_tan else n_tan
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def site_jacobians(link_fibres, link_sites, RuChi, V, n_tan, J):
     """``J[l, e] = J_le`` (3 x n_alpha): fibre e's kinematic unknowns -> site velocity.
 
@@ -58,7 +61,7 @@ def site_jacobians(link_fibres, link_sites, RuChi, V, n_tan, J):
                     J[l, e, a, c] = RuChi[p, _kc(c, n_tan)] * V[f, c, a]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _site_velocity(Jle, x, out):
     """out = J_le x (Jle: (3, n_alpha), x: (n_alpha,))."""
     for a in range(3):
@@ -68,7 +71,7 @@ def _site_velocity(Jle, x, out):
         out[a] = acc
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
 def _add_site_force(Jle, g, scale, y):
     """y += scale * J_le^T g."""
     g0 = scale * g[0]
@@ -78,7 +81,7 @@ def _add_site_force(Jle, g, scale, y):
         y[c] += Jle[0, c] * g0 + Jle[1, c] * g1 + Jle[2, c] * g2
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _link_site_forces(link_fibres, hess, J, x, g):
     """g_l = h_l (J_li x_i - J_lj x_j) for every link (parallel over links)."""
     na = x.shape[1]
@@ -100,7 +103,7 @@ def _link_site_forces(link_fibres, hess, J, x, g):
             g[l, a] = hess[l, a, 0] * d0 + hess[l, a, 1] * d1 + hess[l, a, 2] * d2
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, y):
     """y = A x + dt sum_l B_l^T h_l B_l x.
 
@@ -134,7 +137,7 @@ def link_ends_by_fibre(link_fibres, n_fibres):
     return start, order.astype(np.int64)
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def build_preconditioner(A, hess, J, dt, end_start, ends, P):
     """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
 
@@ -176,7 +179,7 @@ def build_preconditioner(A, hess, J, dt, end_start, ends, P):
     return -1
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _apply_preconditioner(P, r, z):
     nf, na = r.shape
     for f in prange(nf):
@@ -185,7 +188,7 @@ def _apply_preconditioner(P, r, z):
         cholesky_solve_vec(P[f], z[f], na)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _dot(a, b):
     """Serial dot product of two (nf, na) arrays: fixed summation order."""
     acc = 0.0
@@ -197,12 +200,46 @@ def _dot(a, b):
     return acc
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter):
+#: how `pcg` combines the block-Jacobi blocks with the coarse space of
+#: `core.coarse` (``mode``): none, additive, deflated (A-DEF2)
+PRECONDITIONER_MODES = {"block_jacobi": 0, "additive": 1, "deflated": 2}
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
+                     r, z, t, wc, xc, sc):
+    """z = M^-1 r: block-Jacobi ``B^-1 r`` (mode 0); plus ``Z E^-1 Z^T r``
+    (mode 1, additive); or A-DEF2 (mode 2): ``u = B^-1 r``,
+    ``z = u + Z E^-1 Z^T (r - K u)``.  t (nf, na), wc, xc, sc (coarse size):
+    scratch."""
+    _apply_preconditioner(P, r, z)
+    if mode == 0:
+        return
+    if mode == 1:
+        restrict(Z, r, wc)
+    else:
+        nf, na = r.shape
+        _coupled_matvec(A, link_fibres, hess, J, z, dt, end_start, ends, g, t)
+        for f in range(nf):
+            for c in range(na):
+                t[f, c] = r[f, c] - t[f, c]
+        restrict(Z, t, wc)
+    coarse_solve(coarse[0], coarse[1], coarse[2], coarse[3], coarse[4], coarse[5],
+                 coarse[6], coarse[7], wc, xc, sc)
+    prolong_add(Z, xc, z)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x, rtol,
+        max_iter):
     """Preconditioned CG for the coupled system; x holds the initial guess.
 
-    Returns (iterations, relative residual).  The preconditioner P must be
-    factorised by `build_preconditioner`; J holds the site Jacobians.
+    Returns (iterations, relative residual).  The block-Jacobi blocks P must
+    be factorised by `build_preconditioner`; J holds the site Jacobians.
+    ``mode`` (`PRECONDITIONER_MODES`): 0 block-Jacobi alone, 1 and 2 add the
+    coarse space ``Z`` (nf, na, m) with the factor ``coarse``
+    (`core.coarse.CoarseFactor.arrays`) of its operator, additively or
+    deflated (`_apply_two_level`).
     """
     nf, na = rhs.shape
     g = np.empty((link_fibres.shape[0], 3))
@@ -210,6 +247,11 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
     z = np.empty((nf, na))
     p = np.empty((nf, na))
     q = np.empty((nf, na))
+    nc = nf * Z.shape[2] if mode else 0
+    t = np.empty((nf, na) if mode == 2 else (0, 0))
+    wc = np.empty(nc)
+    xc = np.empty(nc)
+    sc = np.empty(nc)
     _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
     for f in range(nf):
         for c in range(na):
@@ -220,7 +262,21 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
     res = np.sqrt(_dot(r, r)) / bnorm
     if res <= rtol:
         return 0, res
-    _apply_preconditioner(P, r, z)
+    if mode == 2:
+        # A-DEF2 needs a start whose residual is orthogonal to the coarse
+        # space: x += Z E^-1 Z^T r
+        restrict(Z, r, wc)
+        coarse_solve(coarse[0], coarse[1], coarse[2], coarse[3], coarse[4], coarse[5],
+                     coarse[6], coarse[7], wc, xc, sc)
+        t[:, :] = 0.0
+        prolong_add(Z, xc, t)
+        _coupled_matvec(A, link_fibres, hess, J, t, dt, end_start, ends, g, q)
+        for f in range(nf):
+            for c in range(na):
+                x[f, c] += t[f, c]
+                r[f, c] -= q[f, c]
+    _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
+                     r, z, t, wc, xc, sc)
     for f in range(nf):
         for c in range(na):
             p[f, c] = z[f, c]
@@ -240,7 +296,8 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
         res = np.sqrt(_dot(r, r)) / bnorm
         if res <= rtol:
             return it, res
-        _apply_preconditioner(P, r, z)
+        _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse,
+                         mode, r, z, t, wc, xc, sc)
         rz_new = _dot(r, z)
         beta = rz_new / rz
         rz = rz_new
@@ -250,7 +307,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, x, rtol, max_iter)
     return -it, res
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def implicit_link_correction(link_fibres, link_sites, hess, J, R_u, alpha, dt,
                              force_out, link_force_out):
     """Forces of ``-h_l dr_l``, the implicit part of the link forces.
@@ -279,7 +336,7 @@ def implicit_link_correction(link_fibres, link_sites, hess, J, R_u, alpha, dt,
                 force_out[j, m, a] -= R_u[q, m] * link_force_out[l, a]
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def point_jacobians(pair_fibres, row_chi, V, n_tan, J):
     """``J[l, e]`` (3 x n_alpha) of arbitrary points: `site_jacobians` with the
     row ``(R chi)`` of each end given (``row_chi`` (n, 2, N+1)) instead of a
@@ -293,7 +350,7 @@ def point_jacobians(pair_fibres, row_chi, V, n_tan, J):
                     J[l, e, a, c] = row_chi[l, e, _kc(c, n_tan)] * V[f, c, a]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def scatter_pair_forces(pair_fibres, rows, f, force_out):
     """Add ``+f_l`` on end 0 and ``-f_l`` on end 1 of every pair to the nodal
     forces, through each end's interpolation row (``rows`` (n, 2, N+1):
@@ -309,7 +366,7 @@ def scatter_pair_forces(pair_fibres, rows, f, force_out):
                 force_out[j, m, a] -= rows[l, 1, m] * f[l, a]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def implicit_pair_correction(pair_fibres, hess, J, alpha, dt, df_out):
     """``df_l = -dt h_l (J_li alpha_i - J_lj alpha_j)``: the solved implicit
     force change of each pair (on end 0), as in `implicit_link_correction`."""

@@ -47,7 +47,7 @@ from .periodic import _wrap_deforming, reduce_strain
 __all__ = ["StericPairList"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cell_list(Y, box, strain, r_cut, max_cells):
     """Cell list of points Y in wrapped deforming coordinates (see the
     `sterics` module docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
@@ -100,7 +100,7 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
     return W, M, nc0, nc1, nc2, cell_of, start, order
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _neighbour_cell(t, n):
     """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
     if t < 0:
@@ -111,7 +111,7 @@ def _neighbour_cell(t, n):
 
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells,
                  cp_int, fp_p, fp_q0, fp_q1):
     """Every pair of fine points closer than ``r_list``, through coarse points.
@@ -256,7 +256,7 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
     return n_cp, n_fp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _nonaffine_closing(Yf, Yf_build, dg, n_per_fibre, self_images):
     """How much closer than at the build any two points can have come,
     apart from the strain term: the sum of the two largest per-fibre
@@ -332,7 +332,7 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
     return PairList(coarse, start, run_p, run_q0, run_q1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _less(a, b):
     """Lexicographic (Q, m_0, m_1, m_2) order of two coarse-pair rows."""
     for j in range(1, 5):
@@ -341,7 +341,7 @@ def _less(a, b):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _canonical(cp_int, n_cp, fp_p, fp_q0, fp_q1, n_fp, k_shift, n_coarse):
     """The found coarse pairs sorted by (P, Q, m), m in the unreduced-strain
     frame (``m_0 - k m_1``), with their runs moved along.  A counting sort by
@@ -450,6 +450,7 @@ class StericPairList:
         self._Y_build = None
         self._g_build = 0.0
         self._buffers = None
+        self._chunk_forces = None
         self.list_skin = 0.0
         self._uses = 0
         self._no_skin_left = 0
@@ -465,6 +466,15 @@ class StericPairList:
             b = self._buffers = (np.empty((n_fine, 3)), np.empty((n_coarse, 3)),
                                  np.empty((n_fine, 3)))
         return b
+
+    def chunk_buffers(self, n_chunks, n_fine):
+        """Per-chunk fine-point force buffers (n_chunks, n_fine, 3) of the
+        parallel pair sum, kept between calls; zero when handed out (the sum
+        leaves them zero)."""
+        F = self._chunk_forces
+        if F is None or F.shape != (n_chunks, n_fine, 3):
+            F = self._chunk_forces = np.zeros((n_chunks, n_fine, 3))
+        return F
 
     def reset(self):
         """Forget the list (the next call searches)."""
