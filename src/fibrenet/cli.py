@@ -76,8 +76,22 @@ def _collect(args) -> int:
     from .collect import collect_runs
     from .io import atomic_write_dataset, prepare_output
 
-    prepare_output(args.out, inputs=[("run", r) for r in args.runs])
-    atomic_write_dataset(collect_runs(args.runs), args.out)
+    prepare_output(args.out, inputs=[("run", r) for r in args.runs]
+                   + [("workflow-config", args.workflow_config)])
+    workflow_config = None
+    if args.workflow_config is not None:
+        import yaml
+
+        try:
+            with open(args.workflow_config) as fh:
+                workflow_config = yaml.safe_load(fh)
+        except (OSError, yaml.YAMLError) as exc:
+            raise ValueError(f"workflow-config: {args.workflow_config!r} is not readable "
+                             f"YAML ({type(exc).__name__}: {exc})") from None
+        if not isinstance(workflow_config, dict):
+            raise ValueError(f"workflow-config: {args.workflow_config!r} does not hold a "
+                             f"mapping of configuration keys")
+    atomic_write_dataset(collect_runs(args.runs, workflow_config=workflow_config), args.out)
     return 0
 
 
@@ -255,7 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("collect", help="stack shear runs into one dataset")
     c.add_argument("runs", nargs="+", help="run files of fibrenet shear")
-    c.add_argument("--out", required=True)
+    c.add_argument("--out", required=True, help="collected netCDF (written atomically)")
+    c.add_argument("--workflow-config", default=None,
+                   help="YAML file of the workflow configuration, recorded in the output")
     c.set_defaults(func=_collect)
 
     a = sub.add_parser("analyse", help="Fourier and LAOS analysis of collected runs")

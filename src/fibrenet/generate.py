@@ -77,6 +77,7 @@ from .io import atomic_path, prepare_output
 from .network import Network
 from .percolation import percolation
 from .provenance import code_version
+from .units import scaled
 from .simulation import Mobility, straight_fibres
 
 __all__ = ["GenerateConfig", "generate_network", "read_history", "clear_placement",
@@ -549,14 +550,15 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         {k: ("time", np.asarray(v, dtype=float if k in ("time", "end_to_end", "min_distance")
                                 else np.int64))
          for k, v in hist.items() if k != "time"},
-        coords={"time": ("time", np.asarray(hist["time"], dtype=float), {"units": "1/f"})})
+        coords={"time": ("time", np.asarray(hist["time"], dtype=float),
+                         {"long_name": "construction time", **scaled("1/f")})})
     ds["end_to_end"].attrs["long_name"] = "mean fibre end-to-end distance"
     ds["double"].attrs["long_name"] = "doubly bound links"
     ds["single"].attrs["long_name"] = "singly bound linkers"
     ds["min_distance"].attrs["long_name"] = ("closest approach of two fibres since the last "
                                              "sample (steric search; inf if sterics off)")
     ds.attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in asdict(cfg).items()})
-    ds.attrs.update({"seed": int(seed), "steady": int(steady),
+    ds.attrs.update({"Conventions": "CF-1.8", "seed": int(seed), "steady": int(steady),
                      "steady_criterion": "window halves: |d links| <= max(1, tol*mean), "
                                          "|d R_ee| <= tol*mean, percolates x y z"})
     if out is not None:

@@ -14,7 +14,8 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
         name:
             f"collect{_suffix}"
         input:
-            _runs,
+            runs=_runs,
+            config=f"{OUT}/config.yaml",
         output:
             f"{_prefix}runs.nc",
         log:
@@ -27,7 +28,8 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
             mem_mb=resources_for("collect", "mem_mb", 8000),
         shell:
             "export NUMBA_NUM_THREADS={threads}; "
-            "fibrenet collect {input} --out {output} > {log} 2>&1"
+            "fibrenet collect {input.runs} --workflow-config {input.config} --out {output} "
+            "> {log} 2>&1"
 
     rule:
         name:
