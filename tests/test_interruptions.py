@@ -24,7 +24,9 @@ from fibrenet.simulation import FibreBlowUp, Simulation
 
 FIBRENET = [sys.executable, "-m", "fibrenet"]
 
-SHEAR_ARGS = ["--amplitude", "1.0", "--cycles", "1.5", "--dt", "0.005",
+# 2000 steps: several seconds even on a fast idle machine, so that a signal sent
+# half a second after the time loop starts arrives mid-run
+SHEAR_ARGS = ["--amplitude", "1.0", "--cycles", "10", "--dt", "0.005",
               "--samples-per-cycle", "50", "--link-scheme", "implicit", "--time-scheme", "bdf2",
               "--ei", "6.557", "1.311"]
 
@@ -82,7 +84,7 @@ def test_signal_checkpoints_and_the_rerun_is_bitwise_uninterrupted(net_path, ref
     ref = reference_run
     out = tmp_path / "run.nc"
     status, err = _interrupt_after_start(["shear", str(net_path), "--out", str(out),
-                                          *SHEAR_ARGS], signum, "from step 0")
+                                          *SHEAR_ARGS], signum, "from step 0", delay=0.5)
     assert status == code, err
     assert "Traceback" not in err
     last = err.strip().splitlines()[-1]
@@ -91,7 +93,7 @@ def test_signal_checkpoints_and_the_rerun_is_bitwise_uninterrupted(net_path, ref
     assert ckpt.exists() and not out.exists()
     with np.load(ckpt) as z:
         step = int(z["sim_step_count"])
-    assert 0 < step < 300, "the signal must arrive mid-run for this test to mean anything"
+    assert 0 < step < 2000, "the signal must arrive mid-run for this test to mean anything"
     subprocess.run(FIBRENET + ["shear", str(net_path), "--out", str(out), *SHEAR_ARGS],
                    check=True, env=_env(), capture_output=True)
     got, attrs = _data(out)
