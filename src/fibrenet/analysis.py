@@ -461,6 +461,21 @@ def normal_stress_differences(
     """
     frequency = _positive_scalar(frequency, "frequency")
     n_cycles = _positive_int(n_cycles, "n_cycles")
+    time, tensor, vorticity_axis = _stress_tensor_input(time, stress_tensor, flow_axis,
+                                                        gradient_axis)
+    diagonal = np.diagonal(tensor, axis1=-2, axis2=-1)  # (..., n_time, 3)
+    time, diagonal = _as_time_last(time, np.moveaxis(diagonal, -1, 0), "stress_tensor")
+    window = _window(time.size, _samples_per_cycle(time, frequency), n_cycles)
+    mean = diagonal[..., window].mean(axis=-1)  # (3, ...)
+    N1 = mean[flow_axis] - mean[gradient_axis]
+    N2 = mean[gradient_axis] - mean[vorticity_axis]
+    return N1, N2
+
+
+def _stress_tensor_input(time, stress_tensor, flow_axis, gradient_axis):
+    """Validate the axes and a (..., n_time, 3, 3) stress tensor (array or
+    DataArray ending with its two component dimensions): (time, tensor as a
+    float array with time second to last, vorticity axis)."""
     axes = (flow_axis, gradient_axis)
     if any(isinstance(i, bool) or i not in (0, 1, 2) for i in axes) or flow_axis == gradient_axis:
         raise ValueError(
@@ -480,13 +495,7 @@ def normal_stress_differences(
     tensor = np.asarray(stress_tensor, dtype=float)
     if tensor.ndim < 3 or tensor.shape[-2:] != (3, 3):
         raise ValueError(f"stress_tensor must have shape (..., n_time, 3, 3), got {tensor.shape}")
-    diagonal = np.diagonal(tensor, axis1=-2, axis2=-1)  # (..., n_time, 3)
-    time, diagonal = _as_time_last(time, np.moveaxis(diagonal, -1, 0), "stress_tensor")
-    window = _window(time.size, _samples_per_cycle(time, frequency), n_cycles)
-    mean = diagonal[..., window].mean(axis=-1)  # (3, ...)
-    N1 = mean[flow_axis] - mean[gradient_axis]
-    N2 = mean[gradient_axis] - mean[vorticity_axis]
-    return N1, N2
+    return time, tensor, vorticity_axis
 
 
 def lissajous(time, strain, stress, amplitude, frequency=1.0) -> LissajousCycle:
@@ -1053,23 +1062,8 @@ def normal_stress_harmonics(time, stress_tensor, frequency=1.0, n_cycles=5, n_mo
         ``a`` (cosine), ``b`` (sine), ``magnitude`` of shape ``(..., n_modes + 1)``
         in the stress unit, NOT normalised by the strain amplitude.
     """
-    axes = (flow_axis, gradient_axis)
-    if any(isinstance(i, bool) or i not in (0, 1, 2) for i in axes) or flow_axis == gradient_axis:
-        raise ValueError(
-            f"flow_axis and gradient_axis must be distinct indices in 0..2, got {axes}"
-        )
-    vorticity_axis = 3 - flow_axis - gradient_axis
-    if isinstance(stress_tensor, xr.DataArray):
-        if stress_tensor.ndim < 3 or "time" in stress_tensor.dims[-2:]:
-            raise ValueError("stress_tensor DataArray must end with its two component dimensions")
-        comp = stress_tensor.dims[-2:]
-        stress_tensor = stress_tensor.transpose(..., "time", *comp)
-        if time is None:
-            time = stress_tensor["time"].values
-        stress_tensor = stress_tensor.values
-    tensor = np.asarray(stress_tensor, dtype=float)
-    if tensor.ndim < 3 or tensor.shape[-2:] != (3, 3):
-        raise ValueError(f"stress_tensor must have shape (..., n_time, 3, 3), got {tensor.shape}")
+    time, tensor, vorticity_axis = _stress_tensor_input(time, stress_tensor, flow_axis,
+                                                        gradient_axis)
     d = np.diagonal(tensor, axis1=-2, axis2=-1)                   # (..., n_time, 3)
     n1 = d[..., flow_axis] - d[..., gradient_axis]
     n2 = d[..., gradient_axis] - d[..., vorticity_axis]
