@@ -116,4 +116,22 @@ def test_non_spd_mobility_is_clamped_in_the_step():
     clamped = V @ np.diag(np.maximum(lam, CLAMP_FLOOR * lam.max())) @ V.T
     L = sims[0]._LG[0]
     assert np.abs(L @ L.T - clamped).max() < 1e-10 * np.abs(clamped).max()
+    # fused and split steps agree to the bit: checked in a fresh process by
+    # test_dynamics.test_fused_step_is_bitwise_the_split_step
+    # (_clamped_fused_matches_split below)
+
+
+def _clamped_fused_matches_split():
+    import fibrenet
+    from fibrenet.core.chebyshev import discretisation
+
+    d = discretisation(12)
+    th = d.s_position / 0.3
+    X = np.stack([0.3 * np.cos(th), 0.3 * np.sin(th), 0 * th], 1)
+    sims = []
+    for fused in (False, True):
+        sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
+        sim._fused_step = fused
+        sim.step()
+        sims.append(sim)
     assert np.array_equal(sims[0].positions, sims[1].positions)

@@ -1,5 +1,8 @@
 """Fibre dynamics: material lines, rod drag, beam relaxation, inextensibility, balance."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import beam_mode_shape, curved_positions
@@ -161,11 +164,34 @@ def test_stress_of_straight_rod_in_shear_matches_per_fibre_forces():
     assert s[0, 1] > 0 and abs(s[0, 1] - s[1, 0]) < 1e-9 * abs(s[0, 1])
 
 
-@pytest.mark.parametrize("time_scheme", ["backward_euler", "bdf2", "crank_nicolson"])
-def test_fused_step_is_bitwise_the_split_step(time_scheme):
+def test_fused_step_is_bitwise_the_split_step(tmp_path):
     """The one-pass kernel for independent fibres (`step_fibres_at`) does the same
     arithmetic as assembly -> tension -> solve -> update: identical to the bit,
-    on a sheared network with explicit links and an external force."""
+    on a sheared network with explicit links and an external force, for every
+    time scheme, and for a fibre whose mobility is clamped (test_dense).
+
+    Checked in a fresh process with an empty numba cache: a kernel links to
+    whichever compiled specialisation of a helper kernel exists when it is
+    compiled (in the process or the cache), and two specialisations can round
+    differently in the last bit under re-association; the two paths compiled
+    in one history always agree, but after other tests (or a cache filled by
+    other programs) they were seen to differ by one ulp."""
+    import subprocess
+    import sys
+
+    tests = str(Path(__file__).parent)
+    code = ("import sys; sys.path.insert(0, %r)\n"
+            "import test_dynamics, test_dense\n"
+            "for scheme in ('backward_euler', 'bdf2', 'crank_nicolson'):\n"
+            "    test_dynamics._fused_matches_split(scheme)\n"
+            "test_dense._clamped_fused_matches_split()\n" % tests)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True)
+    assert res.returncode == 0, res.stderr[-3000:]
+
+
+def _fused_matches_split(time_scheme):
     from fibrenet.network import random_network
 
     net = random_network(24, box=1.2, n_tangent=8, seed=7, link_cutoff=0.15)
