@@ -30,7 +30,7 @@ from .core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
 from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
-                         _linearised_link_forces, as_links, link_vectors,
+                         _link_vectors, _linearised_link_forces, as_links,
                          validate_link_arrays)
 from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
@@ -536,6 +536,8 @@ class Simulation:
             raise ValueError(f"box must be a positive number when links are given, got {box!r}")
         self.links, self._n_links = lk, len(lk)
         self.crosslink_stiffness, self.box = float(stiffness), float(box)
+        #: link vectors of the divergence check (validated once, here)
+        self._link_r = np.empty((len(lk), 3))
 
     # ------------------------------------------------------------------ setup
     def _build_operators(self):
@@ -630,7 +632,9 @@ class Simulation:
                               f"(bound {bound:.3g}): the step diverges; reduce dt")
         if self._n_links:
             lk = self.links
-            r = link_vectors(X1, lk, self.disc, self.box, g1)
+            r = self._link_r
+            _link_vectors(X1, self.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, self.box,
+                          g1, r)
             length = np.sqrt(np.einsum("la,la->l", r, r))
             if not length.max() < 0.5 * self.box:
                 k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
