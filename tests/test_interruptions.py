@@ -33,7 +33,6 @@ SHEAR_ARGS = ["--amplitude", "1.0", "--cycles", "10", "--dt", "0.005",
 
 def _env():
     env = dict(os.environ)
-    env.setdefault("NUMBA_CACHE_DIR", os.environ.get("NUMBA_CACHE_DIR", ""))
     env["PYTHONUNBUFFERED"] = "1"
     return env
 
