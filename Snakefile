@@ -4,6 +4,7 @@
 #   snakemake -n                                   # plan the full matrix
 #   snakemake --configfile config/smoke.yaml -c2   # shrunk matrix, < 3 min
 #   snakemake --workflow-profile profiles/slurm    # on a SLURM cluster
+#   snakemake calibration -j2 --configfile config/calibration.yaml
 
 from snakemake.utils import min_version, validate
 
@@ -29,6 +30,7 @@ include: "workflow/rules/networks.smk"
 include: "workflow/rules/shear.smk"
 include: "workflow/rules/collect.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/calibration.smk"
 
 
 rule all:

@@ -115,6 +115,37 @@ def _analyse(args) -> int:
     return 0
 
 
+def _findings(args) -> int:
+    import xarray as xr
+
+    from .findings import findings_table
+    from .io import atomic_path, prepare_output
+
+    labels = args.labels or [str(p) for p in args.analyses]
+    if len(labels) != len(args.analyses):
+        raise ValueError(f"--labels: {len(labels)} labels for {len(args.analyses)} analyses")
+    if len(set(labels)) != len(labels):
+        raise ValueError("--labels: labels must be distinct")
+    inputs = [("analysis", a) for a in args.analyses]
+    prepare_output(args.out, "out", inputs=inputs)
+    for fig in args.figure or []:
+        prepare_output(fig, "figure", inputs=inputs + [("out", args.out)])
+    analyses = {}
+    for label, path in zip(labels, args.analyses):
+        with xr.open_dataset(path) as ds:
+            analyses[label] = ds.load()
+    table = findings_table(analyses)
+    table.index.name = "label"
+    with atomic_path(args.out) as tmp:
+        table.to_csv(tmp)
+    if args.figure:
+        from .figures.figcalibration import plot_findings
+
+        for fig in args.figure:
+            plot_findings(table, fig)
+    return 0
+
+
 def _figure(args) -> int:
     from .figures import make_figure
     from .io import prepare_output
@@ -280,6 +311,17 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--csv", default=None, help="tidy CSV of the scalar metrics")
     a.add_argument("--cycles", type=int, default=5, help="last full cycles analysed")
     a.set_defaults(func=_analyse)
+
+    fd = sub.add_parser("findings", help="the paper's findings, reproduced or not, per "
+                                         "analysis (one CSV row each)")
+    fd.add_argument("analyses", nargs="+", help="analysis files of fibrenet analyse")
+    fd.add_argument("--labels", nargs="+", default=None,
+                    help="one label per analysis (default: the file names)")
+    fd.add_argument("--out", required=True, help="CSV, one row per analysis (written "
+                                                 "atomically)")
+    fd.add_argument("--figure", nargs="+", default=None,
+                    help="also draw the table as a figure (.png and/or .pdf)")
+    fd.set_defaults(func=_findings)
 
     fg = sub.add_parser("figure", help="draw one figure of the paper")
     fg.add_argument("name", help="2..11, sweep or lissajous_mechanism")

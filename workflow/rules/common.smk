@@ -64,12 +64,12 @@ def resources_for(step, key, default):
     return int(config.get("resources", {}).get(step, {}).get(key, default))
 
 
-def network_command(wildcards):
-    """`generate` (Brownian construction) or `random-network` (test bed)."""
-    net = config["network"]
+def network_args(net, seed):
+    """`fibrenet generate` (Brownian construction) or `random-network` (test
+    bed) arguments for the network settings `net` (a `network` section)."""
     command = "random-network" if net["builder"] == "random" else "generate"
     args = (
-        f"{command} --seed {wildcards.seed} --n-fibres {net['n_fibres']} "
+        f"{command} --seed {seed} --n-fibres {net['n_fibres']} "
         f"--box {net['box']} --n-tangent {net['n_tangent']}"
     )
     if "radius" in net:
@@ -77,11 +77,24 @@ def network_command(wildcards):
     if command == "random-network" and "link_cutoff" in net:
         args += f" --link-cutoff {net['link_cutoff']}"
     if command == "generate":
-        args += (
-            f" --site-model {net.get('site_model', 'one_link_per_pair')}"
-            f" --max-links-per-site {net.get('max_links_per_site', 3)}"
-        )
+        site_model = net.get("site_model", "one_link_per_pair")
+        args += f" --site-model {site_model}"
+        if site_model == "site_capacity":
+            args += (
+                f" --binding-site-width {net.get('binding_site_width', 0.0)}"
+                f" --window-rule {net.get('window_rule', 'two_ell')}"
+            )
+        else:
+            args += f" --max-links-per-site {net.get('max_links_per_site', 3)}"
+        for key in ("t_min", "t_max", "steric_eps0"):
+            if key in net:
+                args += f" --{key.replace('_', '-')} {net[key]}"
     return args
+
+
+def network_command(wildcards):
+    """The matrix's network command for one seed."""
+    return network_args(config["network"], wildcards.seed)
 
 
 def shear_ei(wildcards):
@@ -89,14 +102,15 @@ def shear_ei(wildcards):
     return " ".join(str(e) for e in config["variants"][wildcards.variant]["ei"])
 
 
-def steric_args():
-    """Sterics and zero-strain relaxation options of `fibrenet shear`.
+def steric_args(sh=None):
+    """Sterics and zero-strain relaxation options of `fibrenet shear` for the
+    shear settings `sh` (default: the config's `shear` section).
 
     One string, and exactly "--no-sterics" with sterics off and no
     relaxation, so that runs made before these options existed are not
     rerun by Snakemake's params trigger.
     """
-    sh = config["shear"]
+    sh = config["shear"] if sh is None else sh
     if sh.get("sterics", True):
         out = (f"--sterics --steric-eps0 {sh.get('steric_eps0', 1.0)} "
                f"--steric-scheme {sh.get('steric_scheme', 'implicit')}")
@@ -104,6 +118,20 @@ def steric_args():
         out = "--no-sterics"
     relax = sh.get("relax_time", 0.0)
     return out + (f" --relax-time {relax}" if relax else "")
+
+
+def shear_options(sh):
+    """Every `fibrenet shear` option set by the shear settings `sh` (a
+    `shear` section), except amplitude, direction, EI and variant."""
+    return (
+        f"--cycles {sh['cycles']} --dt {sh['dt']} "
+        f"--samples-per-cycle {sh.get('samples_per_cycle', 100)} "
+        f"--crosslink-stiffness {sh.get('crosslink_stiffness', 800.0)} "
+        f"--mobility {sh.get('mobility', 'sbt')} {steric_args(sh)} "
+        f"--link-scheme {sh.get('link_scheme', 'implicit')} "
+        f"--time-scheme {sh.get('time_scheme', 'backward_euler')} "
+        f"--theta {sh.get('theta', 0.5)}"
+    )
 
 
 def figure_module(name):

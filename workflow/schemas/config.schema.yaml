@@ -42,8 +42,13 @@ properties:
       n_tangent: {type: integer, minimum: 2, description: "N, tangent Chebyshev points"}
       radius: {$ref: "#/definitions/positive_number", description: "fibre radius a (default 0.008)"}
       link_cutoff: {$ref: "#/definitions/positive_number", description: "random builder only: largest distance of two linked sites (default 0.06)"}
-      site_model: {type: string, enum: [one_link_per_site, one_link_per_pair, exclusive], default: one_link_per_pair}
+      site_model: {type: string, enum: [one_link_per_site, one_link_per_pair, exclusive, site_capacity], default: one_link_per_pair}
       max_links_per_site: {type: integer, minimum: 0, default: 3, description: "0: unlimited (one_link_per_pair only)"}
+      binding_site_width: {type: number, minimum: 0, description: "site_capacity only: width w, a site holds ceil(ds/w) bound ends (0: no cap)"}
+      window_rule: {type: string, enum: [two_ell, ell_plus_d], description: "site_capacity only: binding window when 2 sqrt(kT/K_c) > ell"}
+      t_min: {$ref: "#/definitions/positive_number", description: "generate: no stopping before this time (default 2)"}
+      t_max: {$ref: "#/definitions/positive_number", description: "generate: time cap (default 10)"}
+      steric_eps0: {type: number, minimum: 0, description: "generate: steric strength during construction (0: off)"}
     required: [builder, n_fibres, box, n_tangent]
 
   variants:
@@ -104,6 +109,57 @@ properties:
         uniqueItems: true
         items: {$ref: "#/definitions/positive_number"}
     required: [variant, seed, direction, amplitudes]
+
+  calibration:
+    type: object
+    additionalProperties: false
+    description: >
+      the calibration study (config/calibration.yaml, target `calibration`);
+      its network and shear keys override the sections of the same name
+    properties:
+      seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+      directions: {type: array, minItems: 1, uniqueItems: true, items: {type: string, enum: [x, y, z]}}
+      variants: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+      amplitudes: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive_number"}}
+      cycles: {$ref: "#/definitions/positive_number"}
+      analysed_cycles: {type: integer, minimum: 1}
+      networks:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z0-9_.-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          description: keys of the network section (no defaults here)
+          properties:
+            n_tangent: {type: integer, minimum: 2}
+            site_model: {type: string, enum: [one_link_per_site, one_link_per_pair, exclusive, site_capacity]}
+            max_links_per_site: {type: integer, minimum: 0}
+            binding_site_width: {type: number, minimum: 0}
+            window_rule: {type: string, enum: [two_ell, ell_plus_d]}
+            t_min: {$ref: "#/definitions/positive_number"}
+            t_max: {$ref: "#/definitions/positive_number"}
+            steric_eps0: {type: number, minimum: 0}
+      points:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z0-9_.-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            network: {type: string, description: "a key of calibration.networks"}
+            shear:
+              type: object
+              additionalProperties: false
+              description: keys of the shear section (no defaults here)
+              properties:
+                dt: {$ref: "#/definitions/positive_number"}
+                sterics: {type: boolean}
+                steric_eps0: {type: number, minimum: 0}
+                relax_time: {type: number, minimum: 0}
+          required: [network]
+    required: [seeds, directions, variants, amplitudes, cycles, networks, points]
 
   threads:
     type: object
