@@ -146,13 +146,13 @@ def test_calibration_target(workdir):
     assert counts["calibration_analyse"] == 16 and counts["calibration_findings"] == 1
     out = res.stdout
     assert ("--n-tangent 9 --site-model site_capacity --binding-site-width 0.0625 "
-            "--window-rule two_ell --t-max 7.5 --out results/calibration/networks/w0.0625_n9/"
+            "--window-rule two_ell --dt 2.5e-05 --t-max 7.5 --out results/calibration/networks/w0.0625_n9/"
             in out)
     shear = [line for line in out.splitlines() if "fibrenet shear " in line]
-    eps10 = [line for line in shear if "/w0_n12_eps10/" in line]
+    eps10 = [line for line in shear if "/w0.0625_n12_eps10/" in line]
     assert len(eps10) == 6
     assert all("--sterics --steric-eps0 10.0" in line and "--relax-time 0.1" in line
-               and "--cycles 6 " in line and "networks/w0_n12/seed1.nc" in line
+               and "--cycles 6 " in line and "networks/w0.0625_n12/seed1.nc" in line
                for line in eps10)
     assert all("--no-sterics" in line for line in shear if "_eps0/" in line)
     assert "fibrenet findings " in out and "--figure results/calibration/figures/" in out

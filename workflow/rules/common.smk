@@ -86,7 +86,7 @@ def network_args(net, seed):
             )
         else:
             args += f" --max-links-per-site {net.get('max_links_per_site', 3)}"
-        for key in ("t_min", "t_max", "steric_eps0"):
+        for key in ("dt", "t_min", "t_max", "steric_eps0"):
             if key in net:
                 args += f" --{key.replace('_', '-')} {net[key]}"
     return args

@@ -46,6 +46,7 @@ properties:
       max_links_per_site: {type: integer, minimum: 0, default: 3, description: "0: unlimited (one_link_per_pair only)"}
       binding_site_width: {type: number, minimum: 0, description: "site_capacity only: width w, a site holds ceil(ds/w) bound ends (0: no cap)"}
       window_rule: {type: string, enum: [two_ell, ell_plus_d], description: "site_capacity only: binding window when 2 sqrt(kT/K_c) > ell"}
+      dt: {$ref: "#/definitions/positive_number", description: "generate: Brownian time step (default 1e-4)"}
       t_min: {$ref: "#/definitions/positive_number", description: "generate: no stopping before this time (default 2)"}
       t_max: {$ref: "#/definitions/positive_number", description: "generate: time cap (default 10)"}
       steric_eps0: {type: number, minimum: 0, description: "generate: steric strength during construction (0: off)"}
@@ -137,6 +138,7 @@ properties:
             max_links_per_site: {type: integer, minimum: 0}
             binding_site_width: {type: number, minimum: 0}
             window_rule: {type: string, enum: [two_ell, ell_plus_d]}
+            dt: {$ref: "#/definitions/positive_number"}
             t_min: {$ref: "#/definitions/positive_number"}
             t_max: {$ref: "#/definitions/positive_number"}
             steric_eps0: {type: number, minimum: 0}
