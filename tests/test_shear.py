@@ -251,3 +251,38 @@ def test_zero_strain_relaxation_before_the_shear(tmp_path):
     assert resumed.attrs["relax_shear_stress_end"] == end
     with pytest.raises(ValueError, match="relax_time"):
         _cfg(relax_time=-1.0).validate()
+
+
+def test_prestress_is_recorded_in_the_lab_frame(tmp_path):
+    """`stress_rest`: one step of the resting network, not the sheared one. A
+    network built stress-free (straight fibres, links at their initial length)
+    has none; with rest lengths of 0.02 it has one, the same lab-frame tensor
+    whatever the flow direction (the computation in the relabelled solver
+    frame permutes the axes, so only the order of three-term sums changes:
+    agreement to 1e-12 of the largest entry), kept through a resume."""
+    free = tmp_path / "free.nc"
+    _small_network().save(free)
+    ds = run_shear(free, tmp_path / "free_run.nc", _cfg(cycles=0.02))
+    scale = np.abs(ds.stress.values).max()
+    # round-off of the constrained solve (cond ~ 1e5) against O(1) forces
+    assert np.abs(ds.stress_rest.values).max() < 1e-10 * max(scale, 1.0)
+    pre = tmp_path / "pre.nc"
+    random_network(12, box=1.5, n_tangent=8, seed=0, link_cutoff=0.3,
+                   rest_length=0.02).save(pre)
+    rests = {}
+    for d in "xyz":
+        run = run_shear(pre, tmp_path / f"pre_{d}.nc", _cfg(cycles=0.02, direction=d))
+        rests[d] = run.stress_rest.values
+        f, g = run.attrs["flow_axis"], run.attrs["gradient_axis"]
+        total = run.stress_rest.sum(("group", "mechanism")).sel(row=f, col=g)
+        assert float(run.shear_stress_rest) == float(total)
+    top = np.abs(rests["x"]).max()
+    assert top > 1e-3
+    for d in "yz":
+        assert np.abs(rests[d] - rests["x"]).max() < 1e-12 * top
+    # it survives an interruption: the checkpoint carries it
+    out = tmp_path / "pre_resumed.nc"
+    assert run_shear(pre, out, _cfg(cycles=0.02), stop_after_steps=5) is None
+    resumed = run_shear(pre, out, _cfg(cycles=0.02))
+    assert resumed.attrs["resumed"] == 1
+    assert np.array_equal(resumed.stress_rest.values, rests["x"])

@@ -132,6 +132,7 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
     n_groups = max(r.sizes["group"] for r in runs.values())
     shape = (len(variants), len(amplitudes), len(directions), len(seeds), time.size)
     shear = np.full(shape, np.nan)
+    rest = np.full(shape[:4], np.nan)
     stress = np.full(shape + (n_groups, len(SHEAR_MECHANISMS), 3, 3), np.nan)
     networks = {}
     described = {k: _run_description(ds) for k, ds in runs.items()}
@@ -152,6 +153,8 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
             raise ValueError(f"runs: variant {v!r} has EI {row.tolist()} in one run and "
                              f"{np.atleast_1d(e).tolist()} in another")
         shear[idx] = ds.shear_stress.values
+        if "shear_stress_rest" in ds:
+            rest[idx] = float(ds.shear_stress_rest)
         perm = list(DIRECTION_PERMUTATION[d])
         lab = ds.stress.transpose("time", "group", "mechanism", "row", "col").values
         # flow frame: fgv[a, b] = lab[P[a], P[b]]
@@ -171,6 +174,10 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
                         **scaled("mu f")}),
             "strain": (("amplitude", "time"), strain,
                        {"long_name": "shear strain g(t)", "units": "1"}),
+            "shear_stress_rest": (RUN_DIMS, rest,
+                                  {"long_name": "prestress sigma[flow, gradient] of the resting "
+                                                "network at the start of the shear (NaN: not "
+                                                "recorded)", **scaled("mu f")}),
         },
         coords={"variant": np.array(variants, dtype=object), "amplitude": ("amplitude", amplitudes,
                                                    {"long_name": "strain amplitude gamma_0",
@@ -315,6 +322,15 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
         out[f"{name}_harmonic2"] = (tensor.dims[:-3], fc.magnitude[..., 2], {
             "long_name": f"{name}: amplitude of its second harmonic (not normalised)",
             **scaled("mu f")})
+    prestress = runs["shear_stress_rest"] if "shear_stress_rest" in runs else None
+    if prestress is not None:
+        extra = [hypothesised_double(prestress.sel(variant=a), prestress.sel(variant=b))
+                 .expand_dims(variant=[name]) for name, (a, b) in HYPOTHESISED.items()
+                 if a in runs.variant.values and b in runs.variant.values]
+        prestress = xr.concat([prestress] + extra, dim="variant") if extra else prestress
+        out["prestress"] = prestress.reindex_like(out["G1_storage"]).assign_attrs(
+            long_name="prestress: shear stress of the resting network at the start of the "
+                      "shear (not normalised)", **scaled("mu f"))
     out = out.merge(variance_decomposition(out))
     out = out.transpose("variant", "amplitude", "direction", "seed", ...)
     for name in described:

@@ -355,6 +355,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     mech_index = [SHEAR_MECHANISMS.index(m) for m in sim.mechanisms]
     times = np.full(n_samples, np.nan)
     stress = np.full((n_samples, sim.n_groups, n_mech, 3, 3), np.nan)
+    #: stress of the resting network at the start of the shear (one step without flow)
+    rest_stress = np.full((sim.n_groups, n_mech, 3, 3), np.nan)
 
     net_digest = _network_digest(net)
     run_id = cfg.digest(net_digest)
@@ -366,6 +368,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         stress[:] = data["stress"]
         min_distance[0] = float(data["min_distance"])
         relax_info = np.array(data["relax_info"])
+        if "rest_stress" in data:
+            rest_stress[:] = data["rest_stress"]
         resumes = json.loads(str(data["resumes"]))
         resumes.append({"step": sim.step_count, "time": sim.time, **code_version()})
         log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
@@ -380,7 +384,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                      resumes=np.array(json.dumps(resumes)),
                      **{"sim_" + k: v for k, v in sim.get_state().items()},
                      times=times, stress=stress, min_distance=np.array(_min_distance()),
-                     relax_info=relax_info)
+                     relax_info=relax_info, rest_stress=rest_stress)
 
     with catch_interrupts():
         if cfg.relax_time > 0 and sim.step_count == 0:
@@ -404,6 +408,13 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
                      "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
             sim = make_sim(relax.positions, flow)
+        if sim.step_count == 0:
+            # the prestress: one step of the network as the shear finds it, without
+            # flow, in a throwaway simulation (the run itself is unchanged)
+            rest = make_sim(sim.positions, NoFlow())
+            fs, ext = rest.step()
+            rest_stress[:] = 0.0
+            rest_stress[:, mech_index] = rest.stress_sample(fs, ext)
 
         wall0 = last_ckpt = last_log = _time.perf_counter()
         start_step = sim.step_count
@@ -451,7 +462,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                 return None
 
         ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
-                             network_path)
+                             network_path, rest_stress)
         ds.attrs.update({"relax_steps": int(relax_info[0]),
                          "relax_shear_stress_start": float(relax_info[1]),
                          "relax_shear_stress_end": float(relax_info[2]),
@@ -469,10 +480,12 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     return ds
 
 
-def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, network_path):
+def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, network_path,
+                    rest_solver):
     flow = sim.flow
     stress_lab = unrelabel_tensor(stress_solver, cfg.direction)
     total = stress_lab.sum(axis=(1, 2))
+    rest_lab = unrelabel_tensor(rest_solver, cfg.direction)
     f_ax = AXES.index(cfg.direction)
     g_ax = (f_ax + 1) % 3
     strain = np.array([flow.strain(t) for t in times])
@@ -491,6 +504,15 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
             "shear_stress": ("time", total[:, f_ax, g_ax],
                              {"long_name": f"shear stress sigma_{AXES[f_ax]}{AXES[g_ax]} "
                                            f"(flow, gradient)", "units": "1", "stress_scale": "mu f"}),
+            "stress_rest": (("group", "mechanism", "row", "col"), rest_lab,
+                            {"long_name": "prestress: network stress of the resting network "
+                                          "at the start of the shear (one step without flow; "
+                                          "after the zero-strain relaxation if any), lab frame",
+                             "units": "1", "stress_scale": "mu f"}),
+            "shear_stress_rest": ((), rest_lab.sum(axis=(0, 1))[f_ax, g_ax],
+                                  {"long_name": f"prestress sigma_{AXES[f_ax]}{AXES[g_ax]} "
+                                                f"(flow, gradient) of the resting network",
+                                   "units": "1", "stress_scale": "mu f"}),
             "final_positions": (("fibre", "node", "xyz"), unrelabel(sim.positions, cfg.direction),
                                 {"long_name": "fibre node positions at the end, lab frame, "
                                               "unwrapped", "units": "1", "length_scale": "l"}),
