@@ -5,6 +5,7 @@
 #   snakemake --configfile config/smoke.yaml -c2   # shrunk matrix, < 3 min
 #   snakemake --workflow-profile profiles/slurm    # on a SLURM cluster
 #   snakemake calibration -j2 --configfile config/calibration.yaml
+#   snakemake frequency_sweep                      # G'_1, G''_1 against the frequency
 
 from snakemake.utils import min_version, validate
 
@@ -31,6 +32,7 @@ include: "workflow/rules/shear.smk"
 include: "workflow/rules/collect.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/calibration.smk"
+include: "workflow/rules/frequency.smk"
 
 
 rule all:

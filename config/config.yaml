@@ -72,6 +72,22 @@ sweep:
   direction: x
   amplitudes: [0.05, 0.1, 0.2, 0.4, 0.7, 1.0]
 
+# Frequency sweep (target `frequency_sweep`): one variant, seed and direction
+# at every frequency f (in units of the reference frequency f_ref that sets
+# the time and stress units) and amplitude, on the matrix's network of that
+# seed. Each run uses the `shear` settings with these cycles and
+# dt = 1/(f * steps_per_cycle) (a multiple of shear.samples_per_cycle), so
+# every f has the same steps per cycle; the last analysed_cycles are analysed.
+frequency_sweep:
+  variant: single_lp10
+  seed: 1
+  direction: x
+  amplitudes: [0.05, 1.0]
+  frequencies: [0.1, 0.2, 0.5, 1, 2, 5, 10]
+  cycles: 5
+  steps_per_cycle: 500
+  analysed_cycles: 3
+
 # Numba threads per job (also Snakemake's `threads:`). With many independent
 # shear runs, 1 thread per run and several runs in parallel uses cores best.
 threads:

@@ -155,6 +155,24 @@ def _figure(args) -> int:
     return 0
 
 
+def _frequency(args) -> int:
+    from .frequency import frequency_sweep
+    from .io import atomic_write_dataset, prepare_output
+
+    prepare_output(args.out, inputs=[("run", r) for r in args.runs])
+    atomic_write_dataset(frequency_sweep(args.runs, n_cycles=args.cycles), args.out)
+    return 0
+
+
+def _frequency_figure(args) -> int:
+    from .figures.figfrequency import make_frequency_figure
+    from .io import prepare_output
+
+    prepare_output(args.out, inputs=[("sweep", args.sweep)])
+    make_frequency_figure(args.sweep, args.out)
+    return 0
+
+
 def _generate(args) -> int:
     from .generate import GenerateConfig, generate_network
     from .provenance import provenance
@@ -329,6 +347,21 @@ def build_parser() -> argparse.ArgumentParser:
     fg.add_argument("--analysis", required=True)
     fg.add_argument("--out", required=True, help=".png or .pdf")
     fg.set_defaults(func=_figure)
+
+    fq = sub.add_parser("frequency", help="first-harmonic moduli of runs at several "
+                                          "frequencies (one variant, seed and direction)")
+    fq.add_argument("runs", nargs="+", help="run files of fibrenet shear (--frequency)")
+    fq.add_argument("--out", required=True, help="netCDF, dims (frequency, amplitude) "
+                                                 "(written atomically)")
+    fq.add_argument("--cycles", type=int, default=3,
+                    help="last full cycles analysed in every run")
+    fq.set_defaults(func=_frequency)
+
+    ff = sub.add_parser("frequency-figure", help="draw G'_1, G''_1 against the frequency "
+                                                 "from the output of fibrenet frequency")
+    ff.add_argument("sweep", help="netCDF of fibrenet frequency")
+    ff.add_argument("--out", required=True, help=".png or .pdf")
+    ff.set_defaults(func=_frequency_figure)
 
     r = sub.add_parser("random-network", help="straight random fibres with nearby links "
                                               "(a quick test bed; the paper's networks come "

@@ -49,7 +49,7 @@ SWEEP_RUNS = expand(
     seed=SWEEP["seed"],
 )
 
-MATRIX_FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism"]
+MATRIX_FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism", "normal"]
 SWEEP_FIGURES = ["sweep"]
 # figure name -> folder holding the runs.nc / analysis.nc it plots
 FIGURE_DATA = {name: f"{OUT}/" for name in MATRIX_FIGURES}

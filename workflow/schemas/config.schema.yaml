@@ -111,6 +111,32 @@ properties:
         items: {$ref: "#/definitions/positive_number"}
     required: [variant, seed, direction, amplitudes]
 
+  frequency_sweep:
+    type: object
+    additionalProperties: false
+    description: >
+      the frequency sweep (target `frequency_sweep`); every run uses the shear
+      section with these cycles and dt = 1/(f * steps_per_cycle)
+    properties:
+      variant: {type: string}
+      seed: {type: integer, minimum: 0}
+      direction: {type: string, enum: [x, y, z]}
+      amplitudes:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/definitions/positive_number"}
+      frequencies:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/definitions/positive_number"}
+        description: shear frequencies f in units of f_ref
+      cycles: {$ref: "#/definitions/positive_number"}
+      steps_per_cycle: {type: integer, minimum: 1, description: "time steps per cycle at every f; a multiple of shear.samples_per_cycle"}
+      analysed_cycles: {type: integer, minimum: 1, default: 3, description: "last full cycles analysed"}
+    required: [variant, seed, direction, amplitudes, frequencies, cycles, steps_per_cycle]
+
   calibration:
     type: object
     additionalProperties: false

@@ -1,5 +1,7 @@
 """The paper's figures, one module per figure (``fig2`` ... ``fig11``,
-``figsweep``, ``figlissajous_mechanism``).
+``figsweep``, ``figlissajous_mechanism``, ``fignormal``), and the frequency
+sweep's figure (``figfrequency``, drawn from frequency.nc by its own
+:func:`fibrenet.figures.figfrequency.make_frequency_figure`).
 
 Each module exposes ``plot(runs, analysis, out)`` taking the datasets written
 by ``fibrenet collect`` (runs.nc) and ``fibrenet analyse`` (analysis.nc) and
@@ -23,7 +25,8 @@ import xarray as xr  # noqa: E402
 
 from ..io import atomic_path  # noqa: E402
 
-FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajous_mechanism")
+FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajous_mechanism",
+           "normal")
 SUFFIXES = (".png", ".pdf")
 
 __all__ = ["FIGURES", "make_figure"]
