@@ -10,7 +10,7 @@ VARIANTS = ["single_lp10", "single_lp5", "single_lp2", "double_10_2", "double_10
 MECHANISMS = ["constraint", "bending", "crosslink", "steric"]
 FRAME = ["f", "g", "v"]
 METRICS = ["G1_storage", "G1_loss", "G_M", "G_L", "eta_M", "eta_L", "S", "T", "I3_I1",
-           "dissipated_energy", "N1", "N2"]
+           "dissipated_energy", "N1", "N2", "N1_harmonic2", "N2_harmonic2"]
 
 
 def synthetic_runs(variants=VARIANTS, amplitudes=(0.05, 1.0), directions=("x", "y", "z"),
@@ -125,6 +125,31 @@ def test_missing_amplitude_and_nan_runs(tmp_path):
         out = tmp_path / f"fig{name}.png"
         make_figure(name, *files, str(out))
         assert_png(out)
+
+
+def test_normal_stress_points_are_divided_by_gamma0_squared(matrix_files, monkeypatch, tmp_path):
+    """fignormal: in the panel of each variable and amplitude, one point per
+    variant and seed for each direction, at the analysis value / gamma_0^2."""
+    import matplotlib.pyplot as plt
+
+    from fibrenet.figures import _style, fignormal
+
+    drawn = {}
+    monkeypatch.setattr(_style, "save", lambda fig, out, **kw: drawn.setdefault("fig", fig))
+    _, analysis_path = matrix_files
+    analysis = xr.open_dataset(analysis_path).load()
+    fignormal.plot(None, analysis, str(tmp_path / "unused.png"))
+    axes = np.asarray(drawn["fig"].axes).reshape(len(fignormal.PANELS), -1)
+    for row, (var, *_) in zip(axes, fignormal.PANELS):
+        for ax, amp in zip(row, analysis.amplitude.values):
+            lines = [line for line in ax.get_lines() if line.get_label().startswith("flow")]
+            assert [line.get_label() for line in lines] == [
+                f"flow {d}" for d in analysis.direction.values]
+            for line, d in zip(lines, analysis.direction.values):
+                expected = analysis[var].sel(amplitude=amp, direction=d) / amp**2
+                np.testing.assert_allclose(line.get_ydata(), expected.values.ravel(),
+                                           rtol=1e-15)
+    plt.close(drawn["fig"])
 
 
 def test_missing_folder_raises(matrix_files, tmp_path):

@@ -55,7 +55,8 @@ def test_full_matrix_dry_run(workdir):
     assert counts["shear"] == 90
     assert counts["collect"] == 1 and counts["analyse"] == 1
     figures = {r for r in counts if r.startswith("figure_")}
-    assert figures == {f"figure_{n}" for n in range(2, 12)} | {"figure_lissajous_mechanism"}
+    assert figures == ({f"figure_{n}" for n in range(2, 12)}
+                       | {"figure_lissajous_mechanism", "figure_normal"})
 
 
 def test_full_matrix_shell_commands(workdir):
@@ -72,6 +73,7 @@ def test_full_matrix_shell_commands(workdir):
     assert "--out results/analysis.nc --csv results/metrics.csv" in out
     assert "fibrenet figure 7 --runs results/runs.nc --analysis results/analysis.nc" in out
     assert "--out results/figures/fig11.png" in out and "--out results/figures/fig11.pdf" in out
+    assert "fibrenet figure normal --runs results/runs.nc --analysis results/analysis.nc" in out
 
 
 def test_sweep_target(workdir):
@@ -80,6 +82,38 @@ def test_sweep_target(workdir):
     counts = job_counts(res.stdout)
     assert counts["shear"] >= 6 and counts["network"] == 1
     assert counts["figure_sweep"] == 1
+
+
+def test_frequency_sweep_target(workdir):
+    """7 frequencies x 2 amplitudes on the matrix's seed-1 network, each run at
+    dt = 1/(f * 500) with --frequency f and the config's other shear options;
+    one analysis of all 14 runs and one figure."""
+    res = snakemake(workdir, "frequency_sweep", "-n", "--printshellcmds")
+    assert res.returncode == 0, res.stderr + res.stdout
+    counts = job_counts(res.stdout)
+    assert counts == {"network": 1, "frequency_shear": 14, "frequency_analyse": 1,
+                      "figure_frequency": 1, "frequency_sweep": 1, "total": 18}
+    out = res.stdout
+    shear = [line for line in out.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 14
+    seen = set()
+    for line in shear:
+        f = float(re.search(r"--frequency (\S+)", line)[1])
+        dt = float(re.search(r"--dt (\S+)", line)[1])
+        amp = float(re.search(r"--amplitude (\S+)", line)[1])
+        assert dt == pytest.approx(1.0 / (f * 500), rel=1e-12), line
+        assert f"results/frequency/single_lp10/f{f}/gamma{amp}/x/seed1.nc" in line
+        assert "results/networks/seed1.nc" in line and "--direction x" in line
+        assert "--cycles 5 " in line and "--samples-per-cycle 100 " in line
+        assert "--time-scheme bdf2" in line and "--variant single_lp10" in line
+        seen.add((f, amp))
+    assert seen == {(f, a) for f in (0.1, 0.2, 0.5, 1, 2, 5, 10) for a in (0.05, 1.0)}
+    analyse = [line for line in out.splitlines() if "fibrenet frequency " in line]
+    assert len(analyse) == 1 and analyse[0].count("results/frequency/single_lp10/") == 14
+    assert "--cycles 3 --out results/frequency/frequency.nc" in analyse[0]
+    assert ("fibrenet frequency-figure results/frequency/frequency.nc "
+            "--out results/figures/figfrequency.png" in out)
+    assert "--out results/figures/figfrequency.pdf" in out
 
 
 def test_smoke_config_dry_run(workdir):
@@ -120,6 +154,14 @@ def test_missing_seeds_names_key(workdir, tmp_path):
     ("shear: {cycles: 20, dt: 0.003}\n", "'shear.dt': 0.003 does not divide"),
     ("shear: {cycles: 20, dt: 0.002, samples_per_cycle: 300}\n", "'shear.dt'"),
     ("sweep: {variant: nope, seed: 1, direction: x, amplitudes: [0.05]}\n", "'sweep.variant'"),
+    ("frequency_sweep: {variant: nope, seed: 1, direction: x, amplitudes: [0.05],"
+     " frequencies: [1], cycles: 5, steps_per_cycle: 500}\n", "'frequency_sweep.variant'"),
+    ("frequency_sweep: {variant: single_lp10, seed: 1, direction: x, amplitudes: [0.05],"
+     " frequencies: [1], cycles: 5, steps_per_cycle: 250}\n",
+     "'frequency_sweep.steps_per_cycle': 250 is not a multiple of shear.samples_per_cycle"),
+    ("frequency_sweep: {variant: single_lp10, seed: 1, direction: x, amplitudes: [0.05],"
+     " frequencies: [1], cycles: 2, steps_per_cycle: 500, analysed_cycles: 3}\n",
+     "'frequency_sweep.analysed_cycles'"),
 ])
 def test_dry_run_refuses_configs_the_schema_cannot(workdir, tmp_path, config, message):
     """Checks beyond the schema run at parse time, so `snakemake -n` refuses the
