@@ -121,6 +121,10 @@ def test_dataset_is_cf_and_carries_provenance(sweep_files, tmp_path):
         assert ds.frequency.attrs["rate_scale"] == "f"
         assert ds.dt.attrs["time_scale"] == "1/f"
         assert ds.run_id.sel(frequency=2.0, amplitude=1.0).item() == "r2.0_1.0"
+        cf_units = pytest.importorskip("cf_units")
+        for var in ds.variables.values():   # every units attribute is UDUNITS
+            if "units" in var.attrs:
+                cf_units.Unit(var.attrs["units"])
     # nothing left beside the output (atomic write)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frequency.nc"]
 
