@@ -62,6 +62,13 @@ def test_analyse_adds_hypothesised_double_and_metrics(run_files, tmp_path):
     assert not np.isnan(an.G1_loss.sel(variant="double_10_2")).any()
     table = pd.read_csv(tmp_path / "m.csv")
     assert len(table) == 4 * 2 * 2 and "I3_I1" in table.columns
+    # labels survive the round trip through netCDF (fixed-width strings once
+    # truncated "hypothesised" to "hyp"), so findings can pair the double
+    assert an.kind.sel(variant="hypothesised_10_2").item() == "hypothesised"
+    assert set(table["kind"]) == {"run", "hypothesised"}
+    # the prestress of each run, and the mean of the singles' for the superposition
+    assert np.isfinite(an.prestress.sel(variant="double_10_2")).all()
+    assert np.allclose(h.prestress, 0.5 * (a.prestress + b.prestress), rtol=0, atol=1e-15)
     an.close()
 
 

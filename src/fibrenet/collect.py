@@ -279,6 +279,11 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     total = runs.stress.sum(("group", "mechanism"), skipna=False)
     described = [n for n in (*RUN_FIELDS, "ei", "kind") if n in runs]
     info = runs[described]
+    # labels read back from netCDF are fixed-width ('<U3' for "run"): concatenating
+    # "hypothesised" onto them would truncate it to "hyp"
+    for name in ("kind", "run_id", "run_git_revision", "time_scheme", "link_scheme"):
+        if name in info and info[name].dtype.kind in "SU":
+            info[name] = info[name].astype(object)
     by_group = runs.stress.sel(i="f", j="g", drop=True).sum("mechanism", skipna=False)
     extra_s, extra_t, extra_i, extra_g = [], [], [], []
     for name, (a, b) in HYPOTHESISED.items():
