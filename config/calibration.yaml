@@ -5,6 +5,8 @@
 # Every point runs the stiff and soft single networks and their double network
 # at both amplitudes; `fibrenet findings` then tests each paper finding on
 # each point (results/calibration/findings.csv, figures/figcalibration.png).
+# N = 12 runs without sterics only (the steric runs cost about 3 times as
+# much, and N = 12 against 9 is measured without them).
 # The choice rule, fixed before the runs: the point that reproduces the most
 # findings; ties go to the point nearer the paper (N = 9, sterics on), then to
 # the cheaper one. docs/calibration.md has the table and the choice.
@@ -51,10 +53,6 @@ calibration:
     w0.0625_n9_eps0: {network: w0.0625_n9, shear: {sterics: false}}
     w0.0625_n9_eps10: {network: w0.0625_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.25_n12_eps0: {network: w0.25_n12, shear: {sterics: false}}
-    w0.25_n12_eps10: {network: w0.25_n12, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.125_n12_eps0: {network: w0.125_n12, shear: {sterics: false}}
-    w0.125_n12_eps10: {network: w0.125_n12, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.0833_n12_eps0: {network: w0.0833_n12, shear: {sterics: false}}
-    w0.0833_n12_eps10: {network: w0.0833_n12, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.0625_n12_eps0: {network: w0.0625_n12, shear: {sterics: false}}
-    w0.0625_n12_eps10: {network: w0.0625_n12, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}

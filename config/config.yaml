@@ -56,7 +56,9 @@ shear:
   # Sterics: implicit contacts (docs/decisions.md D19). With eps0 = 10 and a
   # zero-strain relaxation of 0.1 first they keep fibres ~2a apart at
   # gamma_0 = 1 (median closest approach 2.4a) as docs/model.md asks, but they
-  # change the moduli (G'_1 at 5% strain ~2x) and cost ~3x, so the
+  # change the moduli (G'_1 at 5% strain ~2x), a step costs 2.9x one without
+  # (docs/performance.md), and at this dt the steric runs do not resolve G''_1
+  # at 5% strain (1.6x the dt = 5e-4 value, docs/decisions.md D29), so the
   # reproduction as run is without them; to include them set
   # sterics: true, steric_eps0: 10.0, relax_time: 0.1
   sterics: false

@@ -176,7 +176,7 @@ def test_dry_run_refuses_configs_the_schema_cannot(workdir, tmp_path, config, me
 
 
 def test_calibration_target(workdir):
-    """config/calibration.yaml: 8 networks shared by 16 points, 6 runs per point,
+    """config/calibration.yaml: 8 networks shared by 12 points, 6 runs per point,
     one findings table and figure; the construction and shear options reach the
     commands."""
     res = snakemake(workdir, "calibration", "-n", "--printshellcmds",
@@ -184,17 +184,17 @@ def test_calibration_target(workdir):
     assert res.returncode == 0, res.stderr + res.stdout
     counts = job_counts(res.stdout)
     assert counts["calibration_network"] == 8
-    assert counts["calibration_shear"] == 16 * 3 * 2
-    assert counts["calibration_analyse"] == 16 and counts["calibration_findings"] == 1
+    assert counts["calibration_shear"] == 12 * 3 * 2
+    assert counts["calibration_analyse"] == 12 and counts["calibration_findings"] == 1
     out = res.stdout
     assert ("--n-tangent 9 --site-model site_capacity --binding-site-width 0.0625 "
             "--window-rule two_ell --dt 2.5e-05 --t-max 7.5 --out results/calibration/networks/w0.0625_n9/"
             in out)
     shear = [line for line in out.splitlines() if "fibrenet shear " in line]
-    eps10 = [line for line in shear if "/w0.0625_n12_eps10/" in line]
+    eps10 = [line for line in shear if "/w0.0625_n9_eps10/" in line]
     assert len(eps10) == 6
     assert all("--sterics --steric-eps0 10.0" in line and "--relax-time 0.1" in line
-               and "--cycles 6 " in line and "networks/w0.0625_n12/seed1.nc" in line
+               and "--cycles 6 " in line and "networks/w0.0625_n9/seed1.nc" in line
                for line in eps10)
     assert all("--no-sterics" in line for line in shear if "_eps0/" in line)
     assert "fibrenet findings " in out and "--figure results/calibration/figures/" in out
