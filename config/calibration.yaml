@@ -28,15 +28,18 @@ calibration:
   cycles: 6
   analysed_cycles: 3
   # Maxian's occupancy rule (site_capacity): N_u = 3 sites 0.5 apart, each
-  # holding ceil(0.5 / w) bound linker ends: w = 0.25, 0.125, 0.0833, 0.0625
-  # give 2, 4, 6 and 8. Repeated links between two sites act as one spring of
-  # m K_c, and the explicit links of the construction need dt below about
-  # 4e-4 / m: from 6 ends per site the construction runs at dt = 2.5e-5 (at
-  # 1e-4, w = 0.0625 and the uncapped rule w = 0 stretch a link to box/2 by
-  # t = 0.1). The uncapped limit is left out: it needs dt <= 1e-5.
+  # holding ceil(0.5 / w) bound linker ends: w = 0.25, 0.125, 0.1, 0.0833 and
+  # 0.0625 give 2, 4, 5, 6 and 8 (5 at N = 9 only, between the 1.8 links per
+  # fibre of 4 ends per site and the 6.1 of 6). Repeated links between two
+  # sites act as one spring of m K_c, and the explicit links of the
+  # construction need dt below about 4e-4 / m: the construction runs at
+  # dt = 5e-5 at 5 ends per site and 2.5e-5 from 6 (at 1e-4, w = 0.0625 and
+  # the uncapped rule w = 0 stretch a link to box/2 by t = 0.1). The uncapped
+  # limit is left out: it needs dt <= 1e-5.
   networks:
     w0.25_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.25}
     w0.125_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.125}
+    w0.1_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.1, dt: 5.0e-05}
     w0.0833_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.0833, dt: 2.5e-05}
     w0.0625_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.0625, dt: 2.5e-05}
     w0.25_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.25}
@@ -48,6 +51,8 @@ calibration:
     w0.25_n9_eps10: {network: w0.25_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.125_n9_eps0: {network: w0.125_n9, shear: {sterics: false}}
     w0.125_n9_eps10: {network: w0.125_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.1_n9_eps0: {network: w0.1_n9, shear: {sterics: false}}
+    w0.1_n9_eps10: {network: w0.1_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.0833_n9_eps0: {network: w0.0833_n9, shear: {sterics: false}}
     w0.0833_n9_eps10: {network: w0.0833_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
     w0.0625_n9_eps0: {network: w0.0625_n9, shear: {sterics: false}}

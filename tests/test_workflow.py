@@ -176,16 +176,16 @@ def test_dry_run_refuses_configs_the_schema_cannot(workdir, tmp_path, config, me
 
 
 def test_calibration_target(workdir):
-    """config/calibration.yaml: 8 networks shared by 12 points, 6 runs per point,
+    """config/calibration.yaml: 9 networks shared by 14 points, 6 runs per point,
     one findings table and figure; the construction and shear options reach the
     commands."""
     res = snakemake(workdir, "calibration", "-n", "--printshellcmds",
                     "--configfile", "config/calibration.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
     counts = job_counts(res.stdout)
-    assert counts["calibration_network"] == 8
-    assert counts["calibration_shear"] == 12 * 3 * 2
-    assert counts["calibration_analyse"] == 12 and counts["calibration_findings"] == 1
+    assert counts["calibration_network"] == 9
+    assert counts["calibration_shear"] == 14 * 3 * 2
+    assert counts["calibration_analyse"] == 14 and counts["calibration_findings"] == 1
     out = res.stdout
     assert ("--n-tangent 9 --site-model site_capacity --binding-site-width 0.0625 "
             "--window-rule two_ell --dt 2.5e-05 --t-max 7.5 --out results/calibration/networks/w0.0625_n9/"
