@@ -24,10 +24,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 import fibrenet
-from fibrenet.flow import OscillatoryShear
-from fibrenet.generate import GenerateConfig, generate_network
-from fibrenet.network import random_network
-from fibrenet.simulation import FibreBlowUp, Mobility, Simulation
+from fibrenet.dynamics.flow import OscillatoryShear
+from fibrenet.networks.generate import GenerateConfig, generate_network
+from fibrenet.networks.network import random_network
+from fibrenet.dynamics.simulation import FibreBlowUp, Mobility, Simulation
 
 
 def smooth_network_order():

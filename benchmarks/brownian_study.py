@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from fibrenet.brownian import (discrete_wlc_reference, equilibrium_fibres,
+from fibrenet.dynamics.brownian import (discrete_wlc_reference, equilibrium_fibres,
                                wlc_mean_square_end_to_end)
 
 

@@ -28,10 +28,10 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 import fibrenet
-import fibrenet.simulation as simulation
+import fibrenet.dynamics.simulation as simulation
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
 from fibrenet.core.coupled import PRECONDITIONER_MODES, _apply_preconditioner, _coupled_matvec, pcg
-from fibrenet.network import Network
+from fibrenet.networks.network import Network
 
 
 def best_ms(fn, n=3):

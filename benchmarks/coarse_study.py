@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 import fibrenet
-from fibrenet.network import Network
+from fibrenet.networks.network import Network
 
 
 def main():

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fibrenet.network import random_network
-from fibrenet.shear import ShearConfig, run_shear
-from fibrenet.simulation import FibreBlowUp
+from fibrenet.networks.network import random_network
+from fibrenet.runs.shear import ShearConfig, run_shear
+from fibrenet.dynamics.simulation import FibreBlowUp
 
 
 def run(net_path, out, amplitude, dt, cycles, sterics):

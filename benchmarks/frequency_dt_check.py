@@ -8,7 +8,7 @@ cross-link and bending modes relax within one step; at high f it is short
 but the strain rate is large. This script shears one network at the lowest
 and highest frequency (default 0.1 and 10) with steps_per_cycle = 500 and
 1000, every other option from the config's ``shear`` section, analyses each
-run with ``fibrenet.frequency.frequency_sweep`` (last ``analysed_cycles``
+run with ``fibrenet.analysis.frequency.frequency_sweep`` (last ``analysed_cycles``
 cycles) and prints G'_1, G''_1 and their relative change from 500 to 1000
 steps per cycle, as a Markdown table.
 
@@ -40,8 +40,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from fibrenet.frequency import frequency_sweep
-from fibrenet.shear import ShearConfig, run_shear
+from fibrenet.analysis.frequency import frequency_sweep
+from fibrenet.runs.shear import ShearConfig, run_shear
 
 
 def shear_config(sh: dict, ei, amplitude, direction, frequency, cycles, steps) -> ShearConfig:

@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from fibrenet.analysis import fourier_coefficients
-from fibrenet.network import random_network
-from fibrenet.shear import ShearConfig, run_shear
-from fibrenet.simulation import FibreBlowUp
+from fibrenet.analysis.rheology import fourier_coefficients
+from fibrenet.networks.network import random_network
+from fibrenet.runs.shear import ShearConfig, run_shear
+from fibrenet.dynamics.simulation import FibreBlowUp
 
 
 def run(net, out, amplitude, dt, cycles, scheme, time_scheme="backward_euler", theta=0.5):

@@ -33,9 +33,9 @@ import numpy as np
 from fibrenet.core.links import link_forces
 from fibrenet.core.steric_pairs import StericPairList
 from fibrenet.core.sterics import steric_forces
-from fibrenet.flow import OscillatoryShear
-from fibrenet.network import random_network
-from fibrenet.simulation import Simulation, Sterics
+from fibrenet.dynamics.flow import OscillatoryShear
+from fibrenet.networks.network import random_network
+from fibrenet.dynamics.simulation import Simulation, Sterics
 
 
 def block_time(sim, n_steps):

@@ -18,9 +18,9 @@ import time
 import numba
 import numpy as np
 
-from fibrenet.flow import OscillatoryShear
-from fibrenet.network import Network
-from fibrenet.simulation import Mobility, Simulation
+from fibrenet.dynamics.flow import OscillatoryShear
+from fibrenet.networks.network import Network
+from fibrenet.dynamics.simulation import Mobility, Simulation
 
 
 def build(network_path, dt=2e-3, ei=6.557, amplitude=1.0):

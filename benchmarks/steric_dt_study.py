@@ -1,6 +1,6 @@
 """Time-step study of the shear run with implicit sterics (BDF2, implicit links).
 
-Runs ``fibrenet.shear.run_shear`` on one network file at every ``--dts`` value
+Runs ``fibrenet.runs.shear.run_shear`` on one network file at every ``--dts`` value
 and both amplitudes, with the workflow's settings (EI = 6.557, K_c = 800,
 BDF2, implicit links and contacts, sterics eps0 = ``--eps0`` after a
 zero-strain relaxation of ``--relax-time``), and prints G'_1, G''_1 and I3/I1
@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from fibrenet.analysis import fourier_coefficients, laos_metrics
-from fibrenet.shear import ShearConfig, run_shear
+from fibrenet.analysis.rheology import fourier_coefficients, laos_metrics
+from fibrenet.runs.shear import ShearConfig, run_shear
 
 
 def moduli(ds, amplitude, n_cycles):

@@ -19,9 +19,9 @@ import logging
 import tempfile
 from pathlib import Path
 
-from fibrenet.analysis import fourier_coefficients
-from fibrenet.network import Network
-from fibrenet.shear import ShearConfig, run_shear
+from fibrenet.analysis.rheology import fourier_coefficients
+from fibrenet.networks.network import Network
+from fibrenet.runs.shear import ShearConfig, run_shear
 
 
 def main():

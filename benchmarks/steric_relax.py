@@ -20,7 +20,7 @@ import numpy as np
 
 import fibrenet
 from fibrenet.core.sterics import steric_grid
-from fibrenet.network import Network
+from fibrenet.networks.network import Network
 
 
 def close_fibre_pairs(X, disc, box, radius, within):

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fibrenet.analysis import fourier_coefficients
-from fibrenet.network import Network
-from fibrenet.shear import ShearConfig, run_shear
-from fibrenet.simulation import FibreBlowUp
+from fibrenet.analysis.rheology import fourier_coefficients
+from fibrenet.networks.network import Network
+from fibrenet.runs.shear import ShearConfig, run_shear
+from fibrenet.dynamics.simulation import FibreBlowUp
 
 
 def main():

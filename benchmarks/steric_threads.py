@@ -20,7 +20,7 @@ import numpy as np
 
 from fibrenet.core.steric_pairs import StericPairList
 from fibrenet.core.sterics import steric_forces
-from fibrenet.network import Network
+from fibrenet.networks.network import Network
 
 
 def main():

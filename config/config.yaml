@@ -18,7 +18,7 @@ network:
   n_fibres: 300         # double network: labels 0 and 1, 150 each
   box: 1.5              # periodic cube side L_d
   n_tangent: 12         # N, tangent Chebyshev points (positions N + 1)
-  # linker occupancy (fibrenet.kinetics; docs/decisions.md D5): one link per site
+  # linker occupancy (fibrenet.networks.kinetics; docs/decisions.md D5): one link per site
   # pair, at most 3 per site (one per site gives a floppy network at N_u = 3)
   site_model: one_link_per_pair
   max_links_per_site: 3

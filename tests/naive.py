@@ -14,7 +14,7 @@ import numpy as np
 
 
 # ---------------------------------------------------------------------------
-# site-capacity linker kinetics (fibrenet.kinetics.SiteCapacityKinetics)
+# site-capacity linker kinetics (fibrenet.networks.kinetics.SiteCapacityKinetics)
 # ---------------------------------------------------------------------------
 def window_pairs(sites, fibre_of_site, box, r_min, r_max):
     """All site pairs (s, t), s < t, on different fibres with r_min <= r <= r_max,

@@ -1,10 +1,10 @@
-"""Tests of fibrenet.analysis on synthetic signals with known harmonics."""
+"""Tests of fibrenet.analysis.rheology on synthetic signals with known harmonics."""
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from fibrenet.analysis import (
+from fibrenet.analysis.rheology import (
     analyse_run,
     fourier_coefficients,
     hypothesised_double,

@@ -16,7 +16,7 @@ import xarray as xr
 
 import fibrenet
 from fibrenet import cli
-from fibrenet.network import Network, random_network
+from fibrenet.networks.network import Network, random_network
 
 N_TANGENT = 8
 

@@ -1,12 +1,12 @@
-"""Brownian dynamics of inextensible fibres (fibrenet.brownian)."""
+"""Brownian dynamics of inextensible fibres (fibrenet.dynamics.brownian)."""
 
 import numpy as np
 import pytest
 
 from conftest import curved_positions
-from fibrenet.brownian import (BrownianFibres, discrete_wlc_reference, equilibrium_fibres,
+from fibrenet.dynamics.brownian import (BrownianFibres, discrete_wlc_reference, equilibrium_fibres,
                                wlc_mean_square_end_to_end)
-from fibrenet.simulation import Mobility, Simulation, straight_fibres
+from fibrenet.dynamics.simulation import Mobility, Simulation, straight_fibres
 
 LOCAL = Mobility(finite_part=False)
 
@@ -89,7 +89,7 @@ def test_tangent_local_zero_temperature_is_backward_euler_relaxation():
     """
     import scipy.linalg as sl
 
-    from fibrenet.brownian import tangent_local_resistance
+    from fibrenet.dynamics.brownian import tangent_local_resistance
     n = 9
     X = curved_positions(lambda s: 0.02 * np.cos(np.pi * s), n)
     dt = 1e-5
@@ -119,7 +119,7 @@ def test_tangent_local_no_bending_is_rotational_diffusion():
     fibres: the measured ``1 - <tau.tau0>`` matches ``1 - exp(-2 D dt)``
     within 4 sampling errors (~1 %).
     """
-    from fibrenet.brownian import tangent_local_resistance
+    from fibrenet.dynamics.brownian import tangent_local_resistance
     n, nf, dt, kT = 5, 20000, 1e-5, 1.0
     X = np.repeat(curved_positions(lambda s: 0.5 * np.sin(2 * s), n), nf, axis=0)
     bf = BrownianFibres(X, kT=kT, radius=0.008, bending_stiffness=0.0, dt=dt, seed=4)

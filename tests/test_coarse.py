@@ -5,10 +5,10 @@ import pytest
 
 import fibrenet
 import fibrenet.core.timestep
-import fibrenet.simulation as simulation
+import fibrenet.dynamics.simulation as simulation
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
 from fibrenet.core.coupled import PRECONDITIONER_MODES, _coupled_matvec, pcg
-from fibrenet.network import random_network
+from fibrenet.networks.network import random_network
 
 A = 0.008
 

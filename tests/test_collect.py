@@ -6,9 +6,9 @@ import pytest
 import xarray as xr
 
 from fibrenet.cli import main
-from fibrenet.collect import analyse_collection, collect_runs
-from fibrenet.network import random_network
-from fibrenet.shear import ShearConfig, run_shear
+from fibrenet.analysis.collect import analyse_collection, collect_runs
+from fibrenet.networks.network import random_network
+from fibrenet.runs.shear import ShearConfig, run_shear
 
 
 @pytest.fixture(scope="module")
@@ -83,9 +83,9 @@ def test_collect_rejects_unlabelled_run(tmp_path):
 
 
 def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
-    from fibrenet.collect import metrics_table
-    from fibrenet.connectivity import connectivity
-    from fibrenet.network import Network
+    from fibrenet.analysis.collect import metrics_table
+    from fibrenet.networks.connectivity import connectivity
+    from fibrenet.networks.network import Network
 
     d, paths = run_files
     an = analyse_collection(collect_runs(paths), n_cycles=1)
@@ -101,7 +101,7 @@ def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
     c = connectivity(net.link_fibres, net.n_fibres, net.groups)
     assert float(an.network_links_per_fibre.sel(seed=7)) == c["links_per_fibre"]
     assert float(an.network_coordination.sel(seed=7)) == c["coordination"]
-    from fibrenet.analysis import normal_stress_harmonics
+    from fibrenet.analysis.rheology import normal_stress_harmonics
     runs = collect_runs(paths)
     one = runs.stress.sel(variant="double_10_2", amplitude=1.0, direction="z", seed=7)
     h1, _ = normal_stress_harmonics(None, one.sum(("group", "mechanism")), n_cycles=1)

@@ -1,11 +1,11 @@
-"""Link counts and coordination (fibrenet.connectivity) on hand-counted graphs."""
+"""Link counts and coordination (fibrenet.networks.connectivity) on hand-counted graphs."""
 
 import math
 
 import numpy as np
 import pytest
 
-from fibrenet.connectivity import connectivity
+from fibrenet.networks.connectivity import connectivity
 
 
 def test_counts_on_a_small_graph_with_a_repeated_link():

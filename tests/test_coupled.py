@@ -6,7 +6,7 @@ import pytest
 
 import fibrenet
 from fibrenet.core.coupled import _coupled_matvec
-from fibrenet.network import random_network
+from fibrenet.networks.network import random_network
 
 X2 = fibrenet.straight_fibres([[0, 0, 0], [0.3, 0.55, 0.1]], [[1, 0.2, 0], [0.1, 1, 0.3]],
                               n_tangent=8)
@@ -169,9 +169,9 @@ def test_theta_0p6_is_stable_on_a_brownian_built_network(tmp_path):
     300-fibre network from t ~ 0.12, also at dt = 5e-4); theta = 0.6 damps
     them (|R_inf| = 2/3 per step) and the fibres stay nearly straight.
     """
-    from fibrenet.flow import OscillatoryShear
-    from fibrenet.generate import GenerateConfig, generate_network
-    from fibrenet.simulation import Mobility, Simulation
+    from fibrenet.dynamics.flow import OscillatoryShear
+    from fibrenet.networks.generate import GenerateConfig, generate_network
+    from fibrenet.dynamics.simulation import Mobility, Simulation
 
     cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0,
                          site_model="one_link_per_site")
@@ -198,9 +198,9 @@ def test_implicit_backward_euler_matches_explicit_links_on_a_buckling_network(tm
     links, backward Euler, at dt = 1e-3.  (The theta-method crumples this
     network: 0.08 at theta = 0.6, 0.54 at 0.75, 0.68 at 0.9; dt = 1e-3.)
     """
-    from fibrenet.flow import OscillatoryShear
-    from fibrenet.generate import GenerateConfig, generate_network
-    from fibrenet.simulation import Mobility, Simulation
+    from fibrenet.dynamics.flow import OscillatoryShear
+    from fibrenet.networks.generate import GenerateConfig, generate_network
+    from fibrenet.dynamics.simulation import Mobility, Simulation
 
     cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
     net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")
@@ -228,9 +228,9 @@ def test_bdf2_converges_on_a_brownian_built_network(tmp_path):
     over t <= 0.25 (measured 4.3e-4).  Regression: with the tension's geometric
     stiffness explicit, a period-2 tangent oscillation grows on a tensioned fibre from
     t ~ 0.19 and the two runs differ by 6.1e-2 at t = 0.25 (docs/decisions.md D9)."""
-    from fibrenet.flow import OscillatoryShear
-    from fibrenet.generate import GenerateConfig, generate_network
-    from fibrenet.simulation import Mobility, Simulation
+    from fibrenet.dynamics.flow import OscillatoryShear
+    from fibrenet.networks.generate import GenerateConfig, generate_network
+    from fibrenet.dynamics.simulation import Mobility, Simulation
 
     cfg = GenerateConfig(n_fibres=40, box=1.1, t_min=0.2, window=0.1, t_max=2.0)
     net, _ = generate_network(cfg, seed=1, out=tmp_path / "net.nc")

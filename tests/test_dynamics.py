@@ -78,7 +78,7 @@ def test_rod_pushed_by_uniform_force(finite_part):
     n = np.array([0.0, 0.0, 1.0])
     for f_dir, mob in ((p, par), (n, perp)):
         X = fibrenet.straight_fibres([[0.0, 0.0, 0.0]], [p], n_tangent=12)
-        d = fibrenet.simulation.discretisation(12)
+        d = fibrenet.dynamics.simulation.discretisation(12)
         nodal = d.W.sum(axis=1)[:, None] * f_dir[None, :]  # uniform density f_dir
         sim = fibrenet.Simulation(X, radius=EPS, bending_stiffness=1.0, dt=1e-4,
                                   mobility=fibrenet.Mobility(finite_part=finite_part, delta=0.5),
@@ -192,7 +192,7 @@ def test_fused_step_is_bitwise_the_split_step(tmp_path):
 
 
 def _fused_matches_split(time_scheme):
-    from fibrenet.network import random_network
+    from fibrenet.networks.network import random_network
 
     net = random_network(24, box=1.2, n_tangent=8, seed=7, link_cutoff=0.15)
     assert net.n_links > 5

@@ -1,11 +1,11 @@
-"""The paper's findings as criteria (fibrenet.findings) on synthetic analyses with known verdicts."""
+"""The paper's findings as criteria (fibrenet.analysis.findings) on synthetic analyses with known verdicts."""
 
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
 
-from fibrenet import findings
+from fibrenet.analysis import findings
 from fibrenet.cli import main
 
 VARIANTS = ["single_lp10", "single_lp2", "double_10_2", "hypothesised_10_2"]

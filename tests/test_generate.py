@@ -1,4 +1,4 @@
-"""Network construction (fibrenet.generate, fibrenet generate)."""
+"""Network construction (fibrenet.networks.generate, fibrenet generate)."""
 
 import os
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from fibrenet.cli import main
-from fibrenet.generate import GenerateConfig, generate_network, read_history
-from fibrenet.network import Network
+from fibrenet.networks.generate import GenerateConfig, generate_network, read_history
+from fibrenet.networks.network import Network
 
 
 @pytest.mark.parametrize("field,value", [("k_on", -1.0), ("k_off_s", -0.1), ("kT", -0.3),
@@ -85,7 +85,7 @@ def test_small_network_with_the_paper_parameters_percolates(tmp_path):
 
 
 def test_segment_distances_match_dense_sampling():
-    from fibrenet.generate import segment_distances
+    from fibrenet.networks.generate import segment_distances
 
     rng = np.random.default_rng(0)
     t = np.linspace(0, 1, 1001)
@@ -105,7 +105,7 @@ def test_segment_distances_match_dense_sampling():
 
 
 def test_clear_placement_keeps_every_image_apart_and_fails_clearly():
-    from fibrenet.generate import clear_placement, segment_distances
+    from fibrenet.networks.generate import clear_placement, segment_distances
 
     rng = np.random.default_rng(1)
     mids, dirs = clear_placement(60, 1.5, 1.0, 0.05, rng)

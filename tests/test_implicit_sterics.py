@@ -9,8 +9,8 @@ import pytest
 import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import steric_forces, steric_grid
-from fibrenet.network import random_network
-from fibrenet.simulation import FibreBlowUp
+from fibrenet.networks.network import random_network
+from fibrenet.dynamics.simulation import FibreBlowUp
 
 A = 0.008
 # two straight fibres crossing at ~73 degrees, centrelines 0.5 a apart

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fibrenet.generate import GenerateConfig, generate_network
+from fibrenet.networks.generate import GenerateConfig, generate_network
 from fibrenet.io import atomic_path, remove_stale_temporaries
-from fibrenet.network import random_network
-from fibrenet.shear import ShearConfig, run_shear
-from fibrenet.simulation import FibreBlowUp, Simulation
+from fibrenet.networks.network import random_network
+from fibrenet.runs.shear import ShearConfig, run_shear
+from fibrenet.dynamics.simulation import FibreBlowUp, Simulation
 
 FIBRENET = [sys.executable, "-m", "fibrenet"]
 
@@ -144,7 +144,7 @@ def test_failed_step_leaves_the_simulation_untouched():
     """Two parallel fibres 0.01 apart joined by a link of rest length 0.5 and
     K_c = 1e9: the first explicit step throws them far apart and is rejected;
     every array of the state is as before the step."""
-    from fibrenet.simulation import straight_fibres
+    from fibrenet.dynamics.simulation import straight_fibres
 
     X = straight_fibres([[0, 0, 0], [0, 0.01, 0]], [[1, 0, 0], [1, 0, 0]], n_tangent=8)
     links = {"fibres": [[0, 1]], "sites": [[0, 0]], "shifts": [[0, 0, 0]],
@@ -220,7 +220,7 @@ def test_processes_exit_promptly_with_tbb_installed(net_path, tmp_path):
     assert probe.returncode == 0, "TBB must be present for this test: " + probe.stderr
     layer = subprocess.run([sys.executable, "-c",
                             "import fibrenet, numba, numpy as np\n"
-                            "from fibrenet.simulation import straight_fibres, Simulation\n"
+                            "from fibrenet.dynamics.simulation import straight_fibres, Simulation\n"
                             "X = straight_fibres([[0, 0, 0]], [[1, 0, 0]], n_tangent=8)\n"
                             "Simulation(X, radius=0.008, bending_stiffness=1.0, dt=1e-3).step()\n"
                             "print(numba.threading_layer())"],

@@ -1,4 +1,4 @@
-r"""Tests of fibrenet.kinetics (Gillespie simulation of cross-linker binding).
+r"""Tests of fibrenet.networks.kinetics (Gillespie simulation of cross-linker binding).
 
 Analytic steady state of the rate model
 ---------------------------------------
@@ -45,7 +45,7 @@ import numpy as np
 import pytest
 
 from fibrenet.core.links import validate_link_arrays
-from fibrenet.kinetics import DOUBLE, EMPTY, SINGLE, LinkerKinetics
+from fibrenet.networks.kinetics import DOUBLE, EMPTY, SINGLE, LinkerKinetics
 
 SMALL = dict(k_on=1.0, k_off=2.0, k_on_s=3.0, k_off_s=1.5)
 PAPER = dict(k_on=50.0, k_off=0.1, k_on_s=50.0, k_off_s=0.1)
@@ -329,7 +329,7 @@ def test_zero_kT_window_collapses():
 
 
 def _batched(kin, t_burn, t_batch, n_batches=20):
-    from fibrenet.kinetics import OneLinkPerSiteKinetics  # noqa: F401
+    from fibrenet.networks.kinetics import OneLinkPerSiteKinetics  # noqa: F401
     kin.accumulate = True
     kin.advance(t_burn)
     out_single, out_sq, out_linked = [], [], []
@@ -347,7 +347,7 @@ def _mean_se(a):
 
 
 def test_one_link_dangling_linkers_are_poisson():
-    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    from fibrenet.networks.kinetics import OneLinkPerSiteKinetics
     x = 2.0
     X = np.array([[[0.2, 0.2, 0.2]], [[0.9, 0.9, 0.9]]])     # far apart: no candidates
     kin = OneLinkPerSiteKinetics(X, BOX, 2.0, 1.0, 0.5, 3.0, KT, KC, ELL, seed=3)
@@ -364,7 +364,7 @@ def test_one_link_dangling_linkers_are_poisson():
 
 def test_one_link_three_sites_match_the_matching_distribution():
     """Three mutually-in-window sites on three fibres: P(no link), P(link ab), ..."""
-    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    from fibrenet.networks.kinetics import OneLinkPerSiteKinetics
     k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
     x = k_on / k_off
     a = np.array([0.5, 0.5, 0.5])
@@ -388,7 +388,7 @@ def test_one_link_three_sites_match_the_matching_distribution():
 
 
 def test_one_link_paper_rates_links_every_in_window_pair_and_is_reproducible():
-    from fibrenet.kinetics import OneLinkPerSiteKinetics
+    from fibrenet.networks.kinetics import OneLinkPerSiteKinetics
     X = two_site_positions(ELL + 0.5 * WINDOW)
     runs = []
     for seed in (11, 11, 12):
@@ -425,7 +425,7 @@ def test_update_sites_matches_a_full_search_along_a_random_walk():
 def test_one_link_per_pair_links_each_in_window_pair_independently():
     """Three mutually in-window sites: each pair linked with odds c = 2 x k_on_s w / k_off_s,
     independently (a site may hold several links, one per partner)."""
-    from fibrenet.kinetics import OneLinkPerPairKinetics
+    from fibrenet.networks.kinetics import OneLinkPerPairKinetics
     k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
     x = k_on / k_off
     a = np.array([0.5, 0.5, 0.5])
@@ -455,7 +455,7 @@ def test_one_link_per_pair_links_each_in_window_pair_independently():
 def test_one_link_per_pair_with_a_cap_of_one_is_the_one_link_per_site_matching():
     """max_links_per_site = 1 restricts the configurations to matchings:
     P(site s linked) = sum_{pairs at s} c / (1 + sum_pairs c) on three sites."""
-    from fibrenet.kinetics import OneLinkPerPairKinetics
+    from fibrenet.networks.kinetics import OneLinkPerPairKinetics
     k_on, k_off, k_on_s, k_off_s = 2.0, 1.0, 0.5, 3.0
     x = k_on / k_off
     a = np.array([0.5, 0.5, 0.5])

@@ -1,4 +1,4 @@
-r"""Tests of the site-capacity linker model (fibrenet.kinetics.SiteCapacityKinetics).
+r"""Tests of the site-capacity linker model (fibrenet.networks.kinetics.SiteCapacityKinetics).
 
 Exact stationary distribution
 -----------------------------
@@ -39,7 +39,7 @@ from naive import (capacity_ends, capacity_generator, capacity_product_weights,
                    capacity_state, capacity_state_space, capacity_transitions, window_pairs)
 
 from fibrenet.core.links import validate_link_arrays
-from fibrenet.kinetics import (UNCAPPED_CAPACITY, SiteCapacityKinetics, binding_range,
+from fibrenet.networks.kinetics import (UNCAPPED_CAPACITY, SiteCapacityKinetics, binding_range,
                                site_capacity)
 
 KT, KC, ELL = 0.328, 800.0, 0.02

@@ -1,4 +1,4 @@
-"""Tests of fibrenet.percolation on hand-built link graphs.
+"""Tests of fibrenet.networks.percolation on hand-built link graphs.
 
 Convention under test: link (i, j, n) has r = X_i - X_j - L n; a cluster wraps
 along axis a when a cycle of links has non-zero total shift along a.
@@ -7,7 +7,7 @@ along axis a when a cycle of links has non-zero total shift along a.
 import numpy as np
 import pytest
 
-from fibrenet.percolation import percolation
+from fibrenet.networks.percolation import percolation
 
 
 def ring(k, closing_shift, start=0):
@@ -210,8 +210,8 @@ def test_bad_input_names_field(args, field):
 
 def test_random_network_integration():
     # a real generated network: result is well formed and consistent with Network
-    from fibrenet.network import random_network
-    from fibrenet.percolation import network_percolation
+    from fibrenet.networks.network import random_network
+    from fibrenet.networks.percolation import network_percolation
     net = random_network(60, box=1.5, link_cutoff=0.3, seed=3)
     res = network_percolation(net)
     assert res.cluster_sizes.sum() == 60

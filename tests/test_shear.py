@@ -6,9 +6,9 @@ import pytest
 import xarray as xr
 
 import fibrenet
-from fibrenet.analysis import fourier_coefficients
-from fibrenet.network import Network, random_network
-from fibrenet.shear import ShearConfig, relabel, run_shear, unrelabel, unrelabel_tensor
+from fibrenet.analysis.rheology import fourier_coefficients
+from fibrenet.networks.network import Network, random_network
+from fibrenet.runs.shear import ShearConfig, relabel, run_shear, unrelabel, unrelabel_tensor
 
 
 def _small_network(seed=0, n=12):

@@ -1,4 +1,4 @@
-"""The paper's signatures (fibrenet.analysis) on synthetic signals with known answers.
+"""The paper's signatures (fibrenet.analysis.rheology) on synthetic signals with known answers.
 
 Sampling as in the runs: M = 100 samples per cycle at t = j / M, j = 1 .. K M
 (the first sample at the end of the first interval).  Fourier projections
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fibrenet.analysis import (cycle_moduli, initial_stress, lissajous_extrema,
+from fibrenet.analysis.rheology import (cycle_moduli, initial_stress, lissajous_extrema,
                                signature_metrics, transient_cycles)
 
 M = 100
@@ -132,7 +132,7 @@ def test_signature_metrics_dataset():
 
 
 def test_normal_stress_harmonics_recover_mean_and_second_harmonic():
-    from fibrenet.analysis import normal_stress_differences, normal_stress_harmonics
+    from fibrenet.analysis.rheology import normal_stress_differences, normal_stress_harmonics
 
     t = times(6)
     p = W * t

@@ -13,7 +13,7 @@ import pytest
 
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.timestep import positions_from_state
-from fibrenet.simulation import Simulation
+from fibrenet.dynamics.simulation import Simulation
 
 N = 12
 

@@ -1,4 +1,4 @@
-"""Variance components over seeds and directions (fibrenet.variance).
+"""Variance components over seeds and directions (fibrenet.analysis.variance).
 
 Exact checks on constructed tables, and the coverage of the intervals measured
 by Monte Carlo on the model itself: with N = 20000 tables the coverage
@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 from scipy import stats
 
-from fibrenet.variance import variance_components, variance_decomposition
+from fibrenet.analysis.variance import variance_components, variance_decomposition
 
 
 def additive_table(a, b, e):

@@ -54,7 +54,8 @@ def smoke(tmp_path_factory):
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, d / name)
     for name in ["figures"]:
         shutil.copytree(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
-    for name in ["collect.py", "analysis.py", "units.py"]:
+    for name in ["analysis/collect.py", "analysis/rheology.py", "units.py"]:
+        (d / "src" / "fibrenet" / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
     res = _run(d, "--cores", "2", "--configfile", "config/smoke.yaml")
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
@@ -81,7 +82,7 @@ def test_smoke_workflow_produces_every_figure_and_dataset(smoke):
 
 
 def test_smoke_exercises_links_sterics_and_both_subnetworks(smoke):
-    from fibrenet.network import Network
+    from fibrenet.networks.network import Network
 
     net = Network.load(smoke / OUT / "networks" / "seed1.nc")
     per_fibre = np.bincount(np.asarray(net.link_fibres).ravel(), minlength=net.n_fibres)
@@ -171,7 +172,7 @@ def test_touching_one_figure_module_reruns_only_that_figure(smoke):
 
 
 def test_touching_the_analysis_code_reruns_the_analysis(smoke):
-    module = smoke / "src" / "fibrenet" / "analysis.py"
+    module = smoke / "src" / "fibrenet" / "analysis" / "rheology.py"
     module.write_text(module.read_text() + "\n# touched\n")
     res = _run(smoke, "-n", "--quiet", "rules", "--configfile", "config/smoke.yaml")
     assert res.returncode == 0, res.stderr

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from .flow import OscillatoryShear
-from .simulation import Mobility, Simulation, straight_fibres
+from .dynamics.flow import OscillatoryShear
+from .dynamics.simulation import Mobility, Simulation, straight_fibres
 
 
 def time_core_step(n_fibres: int, n_tangent: int, finite_part: bool = True,

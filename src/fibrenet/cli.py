@@ -36,7 +36,7 @@ def _bench(args) -> int:
 
 
 def _shear(args) -> int:
-    from .shear import ShearConfig, run_shear
+    from .runs.shear import ShearConfig, run_shear
 
     cfg = ShearConfig(
         bending_stiffness=args.ei, amplitude=args.amplitude, direction=args.direction,
@@ -57,7 +57,7 @@ def _shear(args) -> int:
 
 def _random_network(args) -> int:
     from .io import prepare_output
-    from .network import random_network
+    from .networks.network import random_network
     from .provenance import provenance
 
     prepare_output(args.out)
@@ -73,7 +73,7 @@ def _random_network(args) -> int:
 
 
 def _collect(args) -> int:
-    from .collect import collect_runs
+    from .analysis.collect import collect_runs
     from .io import atomic_write_dataset, prepare_output
 
     prepare_output(args.out, inputs=[("run", r) for r in args.runs]
@@ -98,7 +98,7 @@ def _collect(args) -> int:
 def _analyse(args) -> int:
     import xarray as xr
 
-    from .collect import analyse_collection, metrics_table
+    from .analysis.collect import analyse_collection, metrics_table
     from .io import atomic_write_dataset, prepare_output
 
     prepare_output(args.out, inputs=[("runs", args.runs)])
@@ -118,7 +118,7 @@ def _analyse(args) -> int:
 def _findings(args) -> int:
     import xarray as xr
 
-    from .findings import findings_table
+    from .analysis.findings import findings_table
     from .io import atomic_path, prepare_output
 
     labels = args.labels or [str(p) for p in args.analyses]
@@ -156,7 +156,7 @@ def _figure(args) -> int:
 
 
 def _frequency(args) -> int:
-    from .frequency import frequency_sweep
+    from .analysis.frequency import frequency_sweep
     from .io import atomic_write_dataset, prepare_output
 
     prepare_output(args.out, inputs=[("run", r) for r in args.runs])
@@ -174,14 +174,14 @@ def _frequency_figure(args) -> int:
 
 
 def _generate(args) -> int:
-    from .generate import GenerateConfig, generate_network
+    from .networks.generate import GenerateConfig, generate_network
     from .provenance import provenance
 
     if args.brownian_mobility == "slender_body" and not args.unvalidated_brownian:
         # The SBT-mobility Brownian scheme has an O(1) equilibrium bias
-        # (fibrenet.brownian docstring); refuse unless the user opts in knowingly.
+        # (fibrenet.dynamics.brownian docstring); refuse unless the user opts in knowingly.
         raise ValueError("generate: --brownian-mobility slender_body is not validated (free "
-                         "fibres miss the worm-like chain, see fibrenet.brownian); pass "
+                         "fibres miss the worm-like chain, see fibrenet.dynamics.brownian); pass "
                          "--unvalidated-brownian to run it anyway")
 
     cfg = GenerateConfig(
@@ -411,7 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
                    choices=["one_link_per_site", "one_link_per_pair", "exclusive",
                             "site_capacity"],
                    default="one_link_per_pair",
-                   help="linker occupancy per binding site (see fibrenet.kinetics)")
+                   help="linker occupancy per binding site (see fibrenet.networks.kinetics)")
     g.add_argument("--max-links-per-site", type=int, default=3,
                    help="with one_link_per_pair: cap on links per site (0: unlimited)")
     g.add_argument("--binding-site-width", type=float, default=0.0,

@@ -66,7 +66,7 @@ rule calibration_network:
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
         "(date; "
-        "fibrenet {params.command} --out {output} && python -m fibrenet.summary {output}; "
+        "fibrenet {params.command} --out {output} && python -m fibrenet.networks.summary {output}; "
         "status=$?; date; exit $status) > {log} 2>&1"
 
 
@@ -116,7 +116,7 @@ rule calibration_collect:
 rule calibration_analyse:
     input:
         runs=f"{CAL_OUT}/{{point}}/runs.nc",
-        code=source_files("collect.py", "analysis.py", "units.py"),
+        code=source_files("analysis/collect.py", "analysis/rheology.py", "units.py"),
     output:
         analysis=f"{CAL_OUT}/{{point}}/analysis.nc",
         csv=f"{CAL_OUT}/{{point}}/metrics.csv",
@@ -139,7 +139,7 @@ rule calibration_analyse:
 rule calibration_findings:
     input:
         analyses=expand(f"{CAL_OUT}/{{point}}/analysis.nc", point=CAL_POINTS),
-        code=source_files("findings.py", "figures/figcalibration.py"),
+        code=source_files("analysis/findings.py", "figures/figcalibration.py"),
     output:
         table=f"{CAL_OUT}/findings.csv",
         png=f"{OUT}/figures/figcalibration.png",

@@ -37,7 +37,7 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
         input:
             runs=f"{_prefix}runs.nc",
             # the analysis code: editing it reruns the analysis (and the figures)
-            code=source_files("collect.py", "analysis.py", "units.py"),
+            code=source_files("analysis/collect.py", "analysis/rheology.py", "units.py"),
         output:
             analysis=f"{_prefix}analysis.nc",
             csv=f"{_prefix}metrics.csv",

@@ -19,5 +19,5 @@ rule network:
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
         "(date; "
-        "fibrenet {params.command} --out {output} && python -m fibrenet.summary {output}; "
+        "fibrenet {params.command} --out {output} && python -m fibrenet.networks.summary {output}; "
         "status=$?; date; exit $status) > {log} 2>&1"

@@ -404,7 +404,7 @@ def as_links(links) -> Links:
         A :class:`Links`; a mapping with keys ``fibres``, ``sites``,
         ``shifts``, ``rest_lengths``; or an object with attributes
         ``link_fibres``, ``link_sites``, ``link_shifts``, ``rest_lengths``
-        (a :class:`fibrenet.network.Network`).
+        (a :class:`fibrenet.networks.network.Network`).
 
     Returns
     -------

@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from fibrenet import analysis as _analysis
+from ..analysis import rheology
 
 DPI = 150
 SMALL, LARGE = 0.05, 1.0  # the paper's two strain amplitudes
@@ -163,7 +163,7 @@ def hypothesised_stress(runs, double, amplitude, direction, seed):
     parts = [shear_stress(runs, v, amplitude, direction, seed) for v in double_parts(double)]
     if any(p is None for p in parts):
         return None
-    return _analysis.hypothesised_double(*parts)
+    return rheology.hypothesised_double(*parts)
 
 
 # --------------------------------------------------------------------------
@@ -174,7 +174,7 @@ def hypothesised_stress(runs, double, amplitude, direction, seed):
 def last_cycle(runs, series: xr.DataArray | None, amplitude):
     """Last closed cycle ``(strain/gamma_0, stress/gamma_0)`` of ``series(time)``.
 
-    Uses :func:`fibrenet.analysis.lissajous`; if the sampling does not divide
+    Uses :func:`fibrenet.analysis.rheology.lissajous`; if the sampling does not divide
     the period exactly, falls back to the samples of the last period.
     Returns ``None`` when the series or the strain is absent.
     """
@@ -187,7 +187,7 @@ def last_cycle(runs, series: xr.DataArray | None, amplitude):
     stress = np.asarray(series.transpose(..., "time").values, dtype=float)
     strain = np.asarray(strain.values, dtype=float)
     try:
-        cycle = _analysis.lissajous(time, strain, stress, amp, frequency)
+        cycle = rheology.lissajous(time, strain, stress, amp, frequency)
         return cycle.strain, cycle.stress
     except ValueError:
         keep = time >= time[-1] - 1.0 / frequency * (1 + 1e-9)

@@ -1,7 +1,7 @@
 """The calibration study: each paper finding, reproduced or not, per calibration point.
 
 A grid with one row per point (label, links per fibre) and one column per
-finding of :data:`fibrenet.findings.FINDINGS`: green reproduced, red not
+finding of :data:`fibrenet.analysis.findings.FINDINGS`: green reproduced, red not
 reproduced, grey not evaluable, each cell annotated with the number the
 verdict rests on.  Drawn from the table of ``fibrenet findings``.
 """
@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..findings import FINDINGS  # noqa: E402
+from ..analysis.findings import FINDINGS  # noqa: E402
 from ..io import atomic_path  # noqa: E402
 from ._style import DPI  # noqa: E402
 
@@ -34,7 +34,7 @@ def _verdict(v):
 
 
 def plot_findings(table: pd.DataFrame, out) -> None:
-    """Draw the findings table (``fibrenet.findings.findings_table``) into ``out``
+    """Draw the findings table (``fibrenet.analysis.findings.findings_table``) into ``out``
     (.png or .pdf), atomically."""
     out = os.fspath(out)
     suffix = os.path.splitext(out)[1].lower()

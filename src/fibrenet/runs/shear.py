@@ -27,12 +27,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .flow import NoFlow, OscillatoryShear
-from .interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
-from .io import atomic_savez, atomic_write_dataset, prepare_output
-from .network import Network
-from .provenance import code_version, provenance
-from .simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation, Sterics
+from ..dynamics.flow import NoFlow, OscillatoryShear
+from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
+from ..io import atomic_savez, atomic_write_dataset, prepare_output
+from ..networks.network import Network
+from ..provenance import code_version, provenance
+from ..dynamics.simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation, Sterics
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
 

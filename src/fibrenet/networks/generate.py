@@ -8,10 +8,10 @@ Procedure (``generate_network``)
 
    * link forces of the current doubly bound links (explicit springs,
      ``core.links._link_forces``, zero strain);
-   * one Brownian step of all fibres (:class:`fibrenet.brownian.BrownianFibres`)
+   * one Brownian step of all fibres (:class:`fibrenet.dynamics.brownian.BrownianFibres`)
      with those forces;
    * the linker kinetics advanced exactly over dt
-     (:class:`fibrenet.kinetics.LinkerKinetics`, Gillespie) on the site
+     (:class:`fibrenet.networks.kinetics.LinkerKinetics`, Gillespie) on the site
      positions of the new configuration.  The kinetics object is built once;
      its site positions are updated every step and its candidate pairs
      (periodic k-d tree, the binding window of the site model: see ``docs/kinetics.md``)
@@ -61,24 +61,24 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .brownian import BrownianFibres
-from .core.chebyshev import discretisation
-from .core.links import _link_forces
-from .core.sterics import steric_forces
+from ..dynamics.brownian import BrownianFibres
+from ..core.chebyshev import discretisation
+from ..core.links import _link_forces
+from ..core.sterics import steric_forces
 from .kinetics import (WINDOW_RULES, LinkerKinetics, OneLinkPerPairKinetics,
                        OneLinkPerSiteKinetics, SiteCapacityKinetics)
 
-#: linker site models (see fibrenet.kinetics)
+#: linker site models (see fibrenet.networks.kinetics)
 SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
                "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics,
                "site_capacity": SiteCapacityKinetics}
-from .interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
-from .io import atomic_path, prepare_output
+from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
+from ..io import atomic_path, prepare_output
 from .network import Network
 from .percolation import percolation
-from .provenance import code_version
-from .units import scaled
-from .simulation import Mobility, straight_fibres
+from ..provenance import code_version
+from ..units import scaled
+from ..dynamics.simulation import Mobility, straight_fibres
 
 __all__ = ["GenerateConfig", "generate_network", "read_history", "clear_placement",
            "segment_distances"]
@@ -172,7 +172,7 @@ class GenerateConfig:
             raise ValueError(f"initial_clearance ({self.initial_clearance}) must be below box/2")
         real("t_max", 0.0, strict=True)
         real("delta", 0.0)
-        from .brownian import MOBILITY_MODELS
+        from ..dynamics.brownian import MOBILITY_MODELS
         if self.site_model not in SITE_MODELS:
             raise ValueError(f"site_model must be one of {sorted(SITE_MODELS)}, got "
                              f"{self.site_model!r}")
@@ -517,7 +517,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     Xn = bf.positions
     attrs = dict(provenance_attrs or {})
     attrs.update({
-        "generator": "fibrenet.generate.generate_network",
+        "generator": "fibrenet.networks.generate.generate_network",
         "seed": int(seed), "steady": int(steady), "t_end": float(bf.time),
         "construction_steps": int(step), "construction_wall_seconds": float(wall),
         "brownian_kT": cfg.kT, "construction_bending_stiffness": cfg.bending_stiffness,
@@ -576,7 +576,7 @@ def _check_link_lengths(X, Ru, links, box, step, time):
     b = np.einsum("lj,lja->la", Ru[sit[:, 1]], X[fib[:, 1]])
     r = np.linalg.norm(a - b - box * links[2], axis=1)
     if not r.max() < 0.5 * box:
-        from .simulation import FibreBlowUp
+        from ..dynamics.simulation import FibreBlowUp
 
         k = int(np.argmax(np.where(np.isfinite(r), r, np.inf)))
         raise FibreBlowUp(step, time, int(fib[k, 0]), f"link {k} stretched to {r[k]:.3g} >= "

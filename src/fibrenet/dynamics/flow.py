@@ -2,7 +2,7 @@
 
 The flow is ``u0 = g'(t) * y e_x`` (flow x, gradient y) in the solver's own
 frame; other directions are a relabelling of the network (see
-``fibrenet.shear``).  Each time step uses the exact strain increment
+``fibrenet.runs.shear``).  Each time step uses the exact strain increment
 ``(g(t + dt) - g(t)) / dt`` as its shear rate, so affine motion of a point is
 exact and the Lees-Edwards shift stays consistent with the fibres.
 """

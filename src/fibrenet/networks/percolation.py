@@ -194,7 +194,7 @@ def percolation(n_fibres, link_fibres, link_shifts) -> PercolationResult:
     link_shifts : array_like of int, shape (n_links, 3)
         Image ``n`` of the second end of each link, in the convention
         ``r = X_i - X_j - L n`` (the ``link_shifts`` of a
-        :class:`~fibrenet.network.Network`).
+        :class:`~fibrenet.networks.network.Network`).
 
     Returns
     -------
@@ -331,11 +331,11 @@ def percolation(n_fibres, link_fibres, link_shifts) -> PercolationResult:
 
 
 def network_percolation(network) -> PercolationResult:
-    """:func:`percolation` of a :class:`~fibrenet.network.Network`'s link graph.
+    """:func:`percolation` of a :class:`~fibrenet.networks.network.Network`'s link graph.
 
     Parameters
     ----------
-    network : fibrenet.network.Network
+    network : fibrenet.networks.network.Network
 
     Returns
     -------

@@ -6,8 +6,8 @@ them.  :func:`frequency_sweep` analyses each run on its own time axis, with
 its own frequency, and returns one dataset with dims (frequency, amplitude):
 ``G1_storage`` and ``G1_loss`` (``G'_1 = b_1``, ``G''_1 = a_1`` of
 ``sigma/gamma_0`` over the last ``n_cycles`` cycles,
-:func:`fibrenet.analysis.fourier_coefficients`), ``I3_I1``
-(:func:`fibrenet.analysis.laos_metrics`) and ``mean_stress`` (``a_0/2``).
+:func:`fibrenet.analysis.rheology.fourier_coefficients`), ``I3_I1``
+(:func:`fibrenet.analysis.rheology.laos_metrics`) and ``mean_stress`` (``a_0/2``).
 All runs must be of one variant, seed and flow direction.
 """
 
@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .analysis import fourier_coefficients, laos_metrics
-from .provenance import provenance
-from .units import scaled, to_cf
+from .rheology import fourier_coefficients, laos_metrics
+from ..provenance import provenance
+from ..units import scaled, to_cf
 
 __all__ = ["frequency_sweep", "RUN_LABELS"]
 
@@ -71,7 +71,7 @@ def frequency_sweep(paths, n_cycles: int = 3, n_harmonics: int = 5) -> xr.Datase
     n_cycles : int, default 3
         Trailing full cycles analysed in every run (each run must hold them).
     n_harmonics : int, default 5
-        Odd harmonics of :func:`fibrenet.analysis.laos_metrics`.
+        Odd harmonics of :func:`fibrenet.analysis.rheology.laos_metrics`.
 
     Returns
     -------

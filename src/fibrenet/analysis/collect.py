@@ -5,7 +5,7 @@ dataset with dims (variant, amplitude, direction, seed, time, ...), the
 stress rotated into the flow / gradient / vorticity frame of each run so
 that runs in x, y and z are directly comparable, and the initial networks.
 ``analyse_collection`` adds the paper's "hypothesised" double networks and
-applies ``fibrenet.analysis`` to every run.  Both datasets carry, per run,
+applies ``fibrenet.analysis.rheology`` to every run.  Both datasets carry, per run,
 what it came from (run id, code revision, EI per subnetwork, dt, time and
 link schemes, N, sterics) and a ``kind`` per variant (``run`` or
 ``hypothesised``); ``metrics_table`` turns them into one row per run.
@@ -22,12 +22,12 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .analysis import (analyse_run, hypothesised_double, normal_stress_harmonics,
+from .rheology import (analyse_run, hypothesised_double, normal_stress_harmonics,
                        signature_metrics, subnetwork_signatures)
-from .connectivity import connectivity
-from .provenance import provenance
-from .shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
-from .units import scaled, to_cf, unit_label
+from ..networks.connectivity import connectivity
+from ..provenance import provenance
+from ..runs.shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
+from ..units import scaled, to_cf, unit_label
 from .variance import variance_decomposition
 
 __all__ = ["collect_runs", "analyse_collection", "metrics_table", "HYPOTHESISED", "RUN_FIELDS"]
@@ -212,7 +212,7 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
 
 def _network_arrays(networks: dict, seeds: list) -> xr.Dataset:
     """Initial network positions and labels per seed (NaN where the file is gone)."""
-    from .network import Network
+    from ..networks.network import Network
 
     loaded = {}
     for s in seeds:
@@ -236,7 +236,7 @@ def _network_arrays(networks: dict, seeds: list) -> xr.Dataset:
             conn.setdefault(name, np.full(len(seeds), np.nan))[k] = v
     return xr.Dataset({
         **{f"network_{name}": ("seed", v, {"long_name": f"{name.replace('_', ' ')} of the "
-                                                        "network (fibrenet.connectivity)",
+                                                        "network (fibrenet.networks.connectivity)",
                                             "units": "1"}) for name, v in conn.items()},
         "network_positions": (("seed", "fibre", "node", "xyz"), pos,
                               {"long_name": "initial network node positions (unwrapped)",

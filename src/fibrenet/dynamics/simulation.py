@@ -19,20 +19,20 @@ import numpy as np
 import scipy.sparse as sp
 import xarray as xr
 
-from . import __version__
-from .core.chebyshev import Discretisation, discretisation
-from .core.mobility import local_drag_coefficient
-from .core.chebyshev import interpolation_matrix
-from .core.steric_pairs import StericPairList
-from .core.sterics import steric_forces
-from .core.coarse import CoarseFactor, coarse_operator, rigid_modes
-from .core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_link_correction,
+from .. import __version__
+from ..core.chebyshev import Discretisation, discretisation
+from ..core.mobility import local_drag_coefficient
+from ..core.chebyshev import interpolation_matrix
+from ..core.steric_pairs import StericPairList
+from ..core.sterics import steric_forces
+from ..core.coarse import CoarseFactor, coarse_operator, rigid_modes
+from ..core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_link_correction,
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
-from .core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
+from ..core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
                          _link_vectors, _linearised_link_forces, as_links,
                          validate_link_arrays)
-from .core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
+from ..core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)

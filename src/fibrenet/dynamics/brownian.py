@@ -64,10 +64,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .core._jit import FASTMATH
-from .core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
-from .core.mobility import straight_rod_mobility
-from .core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
+from ..core._jit import FASTMATH
+from ..core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
+from ..core.mobility import straight_rod_mobility
+from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
                             positions_from_state, rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
@@ -280,7 +280,7 @@ class BrownianFibres:
     kT : float
         Thermal energy (>= 0; 0 gives deterministic relaxation).
     radius, bending_stiffness, dt, mobility, length, n_uniform
-        As for :class:`fibrenet.simulation.Simulation` (which validates them
+        As for :class:`fibrenet.dynamics.simulation.Simulation` (which validates them
         and provides the operators).
     seed : int, SeedSequence or None
         Seed of the one ``numpy.random.default_rng`` stream of the noise.
@@ -698,7 +698,7 @@ def discrete_wlc_reference(n_tangent, persistence_length, n_chains=64, n_sweeps=
 
     Returns ``corr`` (n_chains, N, N), ``r2`` (n_chains,) chain averages.
     """
-    from .core.chebyshev import discretisation
+    from ..core.chebyshev import discretisation
 
     d = discretisation(n_tangent, 3, length)
     B = np.ascontiguousarray(d.bending_tau[:n_tangent, :n_tangent])

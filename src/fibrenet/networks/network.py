@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
-from .core.chebyshev import discretisation
-from .core.links import Links, validate_link_arrays
-from .core.periodic import minimum_image
+from .. import __version__
+from ..core.chebyshev import discretisation
+from ..core.links import Links, validate_link_arrays
+from ..core.periodic import minimum_image
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Network", "random_network"]
 
@@ -245,11 +245,11 @@ class Network:
             raise ValueError(f"box: {self.box:g} is smaller than the fibre length "
                              f"{self.length:g}; a fibre would overlap its own periodic images")
         if self.n_fibres:
-            from .simulation import tangents_from_positions
+            from ..dynamics.simulation import tangents_from_positions
             tangents_from_positions(self.positions, self.discretisation)
         if not self.n_links:
             return
-        from .core.links import link_vectors
+        from ..core.links import link_vectors
 
         r = link_vectors(self.positions, self.links, self.discretisation, self.box,
                          self.strain)
@@ -383,7 +383,7 @@ class Network:
         ValueError
             If ``attrs`` holds a value netCDF cannot store (nothing is created).
         """
-        from .io import atomic_write_dataset
+        from ..io import atomic_write_dataset
 
         path = os.fspath(path)
         folder = os.path.dirname(os.path.abspath(path))
@@ -545,7 +545,7 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
     rest = dist.copy() if rest_length == "initial" else np.full(len(dist), rest_length)
 
     attrs = {
-        "generator": "fibrenet.network.random_network",
+        "generator": "fibrenet.networks.network.random_network",
         "fibrenet_version": __version__,
         "seed": int(seed) if isinstance(seed, numbers.Integral) else str(seed),
         "link_cutoff": link_cutoff,

@@ -1,6 +1,6 @@
 """One-paragraph description of a network file, for the workflow's logs.
 
-``python -m fibrenet.summary NETWORK.nc`` prints the fibre, link and
+``python -m fibrenet.networks.summary NETWORK.nc`` prints the fibre, link and
 subnetwork counts, the links per fibre and the closest approach of two
 fibres (node to node, minimum image), so that a log says what was built.
 """

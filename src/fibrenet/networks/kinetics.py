@@ -59,7 +59,7 @@ Limitations
 -----------
 The candidate pairs (and their rates) are found at construction and, as the
 fibres move, by `update_sites` (a Verlet list), with a periodic k-d tree
-(``scipy.spatial.cKDTree``, as :func:`fibrenet.network.random_network` does)
+(``scipy.spatial.cKDTree``, as :func:`fibrenet.networks.network.random_network` does)
 at zero strain (construction does not shear), and every doubly bound link is
 reported with the minimum-image shift of its two sites.  The
 per-event cost is ``O(n_sites + n_candidate_pairs)`` (propensities recomputed
@@ -76,7 +76,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from .core.periodic import minimum_image
+from ..core.periodic import minimum_image
 
 __all__ = ["LinkerKinetics", "OneLinkPerSiteKinetics", "OneLinkPerPairKinetics",
            "SiteCapacityKinetics", "binding_range", "site_capacity", "EMPTY",

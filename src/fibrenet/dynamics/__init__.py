@@ -1,0 +1,1 @@
+"""Fibre dynamics: the `Simulation` of fibres in a background flow, the flows, Brownian fibres."""

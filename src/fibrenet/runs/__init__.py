@@ -1,0 +1,1 @@
+"""Runs on a network file: one oscillatory-shear run with its checkpoints and dataset."""
