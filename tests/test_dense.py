@@ -7,7 +7,7 @@ from scipy.linalg import solve_triangular
 
 from fibrenet.core.dense import (backward_vec, cholesky_inplace, cholesky_solve_vec, clamp_spd,
                                  forward_substitution, forward_vec, gram_lower)
-from fibrenet.core.mobility import _add_symmetrised_projection
+from fibrenet.core.mobility import add_symmetrised_projection_into
 
 SIZES = [(1, 1), (3, 2), (5, 7), (8, 4), (39, 27)]
 
@@ -83,7 +83,7 @@ def test_symmetrised_projection_matches_kron(n):
     M = rng.normal(size=(3 * n, 3 * n))
     G0 = rng.normal(size=(3 * n, 3 * n))
     G = G0.copy()
-    _add_symmetrised_projection(G, W, M, np.empty_like(M))
+    add_symmetrised_projection_into(G, W, M, np.empty_like(M))
     P = np.kron(W, np.eye(3)) @ M
     ref = G0 + 0.5 * (P + P.T)
     # the kernel adds the same symmetric part to both triangles of G0

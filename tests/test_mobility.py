@@ -126,8 +126,8 @@ def test_regularised_arclength():
 def test_fast_local_galerkin_equals_naive_reference():
     """The pair-organised kernel used in the time step equals the plain
     rank-one-update kernel (and a dense numpy construction)."""
-    from fibrenet.core.mobility import (_add_local_galerkin, _add_local_galerkin_pairs,
-                                        _pair_products)
+    from fibrenet.core.mobility import (_add_local_galerkin, add_local_galerkin_pairs_into,
+                                        pair_products_into)
 
     d = discretisation(12)
     X = helix(d.s_position)
@@ -138,9 +138,9 @@ def test_fast_local_galerkin_equals_naive_reference():
     G1 = np.zeros((39, 39))
     _add_local_galerkin(G1, tau_up, d.E_up, b, Gs)
     HH = np.empty((13 * 14 // 2, d.E_up.shape[0]))
-    _pair_products(np.ascontiguousarray(d.E_up), HH)
+    pair_products_into(np.ascontiguousarray(d.E_up), HH)
     G2 = np.zeros((39, 39))
-    _add_local_galerkin_pairs(G2, tau_up, HH, b, Gs, np.empty((6, d.E_up.shape[0])))
+    add_local_galerkin_pairs_into(G2, tau_up, HH, b, Gs, np.empty((6, d.E_up.shape[0])))
     Z = np.einsum("qi,qa->qia", d.E_up, tau_up).reshape(len(b), 39)
     G3 = np.kron(Gs, np.eye(3)) + Z.T @ (b[:, None] * Z)
     assert np.abs(G1 - G3).max() < 1e-13 * np.abs(G3).max()

@@ -51,7 +51,7 @@ import scipy.sparse as sp
 from numba import njit, prange
 from scipy.sparse.linalg import splu
 
-from ._jit import FASTMATH
+from .jit import FASTMATH
 
 
 #: relative norm below which a rotation mode of a fibre is dropped (`rigid_modes`)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._jit import FASTMATH
+from .jit import FASTMATH
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .periodic import _check_box, _check_strain
+from .periodic import check_box, check_strain
 
 __all__ = [
     "Links",
@@ -94,8 +94,11 @@ def _link_vector(X, R_u, i, j, p, q, nx, ny, nz, box, strain):
 
 
 @njit(cache=True, error_model="numpy")
-def _link_vectors(X, R_u, link_fibres, link_sites, link_shifts, box, strain, out):
-    """Kernel of :func:`link_vectors`: r of every link into ``out`` (nl, 3)."""
+def link_vectors_into(X, R_u, link_fibres, link_sites, link_shifts, box, strain, out):
+    """Kernel of :func:`link_vectors`: r of every link into ``out`` (nl, 3).
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
+    """
     for k in range(link_fibres.shape[0]):
         r0, r1, r2 = _link_vector(X, R_u, link_fibres[k, 0], link_fibres[k, 1],
                                   link_sites[k, 0], link_sites[k, 1],
@@ -120,7 +123,7 @@ def _add_link_stress(stress_out, gi, gj, r, f, inv_volume):
 
 
 @njit(cache=True, error_model="numpy")
-def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
+def link_forces_into(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                  stiffness, box, strain, forces_out, stress_out, fibre_group):
     """Accumulate link forces and stress; return the total link energy.
 
@@ -153,6 +156,8 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
     reproducible whatever the number of threads.  At ``|r| = 0`` the direction
     is undefined and the force is set to zero (exact for ``ell = 0``, where
     the force ``-K_c r`` vanishes there).
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     inv_vol = 1.0 / (box * box * box)
     energy = 0.0
@@ -180,16 +185,19 @@ def _link_forces(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
 
 
 @njit(cache=True, error_model="numpy")
-def _link_stress_by_group(r, f, link_fibres, fibre_group, inv_volume, stress_out):
+def link_stress_by_group_into(r, f, link_fibres, fibre_group, inv_volume, stress_out):
     """stress_out[g] += -(1/V) sum_l r_l f_l^T by group (`_add_link_stress`),
-    serial, in link order."""
+    serial, in link order.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
+    """
     for k in range(link_fibres.shape[0]):
         _add_link_stress(stress_out, fibre_group[link_fibres[k, 0]],
                          fibre_group[link_fibres[k, 1]], r[k], f[k], inv_volume)
 
 
 @njit(cache=True, error_model="numpy")
-def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
+def link_hessian_blocks_into(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                          stiffness, box, strain, out):
     """Positive semi-definite part of ``d^2 E_k / dr^2`` per link into ``out`` (nl, 3, 3).
 
@@ -205,6 +213,8 @@ def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_leng
     Nodal blocks follow by the chain rule: the (i a, i b) block is
     ``R_u[p, a] R_u[p, b] H``, (j a, j b) is ``R_u[q, a] R_u[q, b] H`` and
     (i a, j b) is ``-R_u[p, a] R_u[q, b] H``.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     for k in range(link_fibres.shape[0]):
         r0, r1, r2 = _link_vector(X, R_u, link_fibres[k, 0], link_fibres[k, 1],
@@ -230,7 +240,7 @@ def _link_hessian_blocks(X, R_u, link_fibres, link_sites, link_shifts, rest_leng
 
 
 @njit(cache=True, error_model="numpy")
-def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
+def linearised_link_forces_into(X_a, X_n, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
                             stiffness, box, strain_a, strain_t, hess, r_a_out, f_out,
                             forces_out):
     """Constant part of the implicit (linearised) link forces of one step.
@@ -240,7 +250,7 @@ def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts,
     kinematic increment ``theta dt (J_i alpha_i - J_j alpha_j)`` solved for.
     The force is linearised about the assembly configuration
     ``r_a = r(X_a, strain_a)`` with the PSD Hessian ``h`` (``hess``, from
-    `_link_hessian_blocks` at the same configuration)::
+    `link_hessian_blocks_into` at the same configuration)::
 
         f(r_t + dr) ~ f(r_a) - h (r_t - r_a) - h dr.
 
@@ -253,6 +263,8 @@ def _linearised_link_forces(X_a, X_n, R_u, link_fibres, link_sites, link_shifts,
     boundary, which ``dr`` (fibre motion only) does not; and ``r_t + dr -
     r_a = O(dt^2)``, so dropping the negative part of the Hessian costs
     O(dt^2) in the force, not O(dt) as when linearising about X^n.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     for k in range(link_fibres.shape[0]):
         i = link_fibres[k, 0]
@@ -443,7 +455,7 @@ def _prepare(positions, links, discretisation, box, strain):
     L = validate_link_arrays(L.fibres, L.sites, L.shifts, L.rest_lengths,
                              X.shape[0], discretisation.n_uniform)
     R_u = np.ascontiguousarray(discretisation.R_uniform, dtype=np.float64)
-    return X, L, R_u, _check_box(box), _check_strain(strain)
+    return X, L, R_u, check_box(box), check_strain(strain)
 
 
 def _check_stiffness(stiffness) -> float:
@@ -453,7 +465,7 @@ def _check_stiffness(stiffness) -> float:
     return stiffness
 
 
-def _prepare_groups(groups, n_fibres: int, n_groups):
+def prepare_groups(groups, n_fibres: int, n_groups):
     """int64 group labels (default all 0) and the number of groups."""
     if groups is None:
         g = np.zeros(n_fibres, dtype=np.int64)
@@ -506,7 +518,7 @@ def link_vectors(positions, links, discretisation, box: float, strain: float) ->
     """
     X, L, R_u, box, strain = _prepare(positions, links, discretisation, box, strain)
     out = np.empty((len(L), 3), dtype=np.float64)
-    _link_vectors(X, R_u, L.fibres, L.sites, L.shifts, box, strain, out)
+    link_vectors_into(X, R_u, L.fibres, L.sites, L.shifts, box, strain, out)
     return out
 
 
@@ -549,10 +561,10 @@ def link_forces(positions, links, discretisation, stiffness: float, box: float,
     """
     X, L, R_u, box, strain = _prepare(positions, links, discretisation, box, strain)
     stiffness = _check_stiffness(stiffness)
-    g, ng = _prepare_groups(groups, X.shape[0], n_groups)
+    g, ng = prepare_groups(groups, X.shape[0], n_groups)
     forces = np.zeros_like(X)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
-    energy = _link_forces(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
+    energy = link_forces_into(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
                           stiffness, box, strain, forces, stress, g)
     return LinkResult(forces, float(energy), stress)
 
@@ -577,6 +589,6 @@ def link_hessian_blocks(positions, links, discretisation, stiffness: float, box:
     X, L, R_u, box, strain = _prepare(positions, links, discretisation, box, strain)
     stiffness = _check_stiffness(stiffness)
     out = np.empty((len(L), 3, 3), dtype=np.float64)
-    _link_hessian_blocks(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
+    link_hessian_blocks_into(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
                          stiffness, box, strain, out)
     return out

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._jit import FASTMATH
+from .jit import FASTMATH
 from .dense import add_row_combination
 
 __all__ = ["regularised_arclength", "local_drag_coefficient", "straight_rod_mobility",
@@ -118,8 +118,11 @@ def _add_local_galerkin(G, tau_up, E_up, coef_aniso, G_scalar):
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def _pair_products(E_up, HH):
-    """HH[p, q] = E[q, i] E[q, m] for the node pairs p = (i, m), i >= m (row-major)."""
+def pair_products_into(E_up, HH):
+    """HH[p, q] = E[q, i] E[q, m] for the node pairs p = (i, m), i >= m (row-major).
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
+    """
     n_up, n_pos = E_up.shape
     p = 0
     for i in range(n_pos):
@@ -130,7 +133,7 @@ def _pair_products(E_up, HH):
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab):
+def add_local_galerkin_pairs_into(G, tau_up, HH, coef_aniso, G_scalar, wab):
     """Same result as `_add_local_galerkin`, organised for speed.
 
     The anisotropic part of block (i, m) is ``sum_q b_q E_qi E_qm t_q t_q^T``:
@@ -138,6 +141,8 @@ def _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab):
     pair products ``HH[(i, m), :]`` with ``b_q t_qa t_qb`` -- contiguous
     loops instead of 2(N+1) rank-one updates of the whole matrix.
     ``wab`` (6, n_up) is scratch.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     n_up = tau_up.shape[0]
     n_pos = G_scalar.shape[0]
@@ -193,7 +198,7 @@ def _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab):
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
+def finite_part_collocation_into(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
     """Finite-part operator at the position nodes, density -> velocity.
 
     ``U_fp(s_j) = sum_k Q[j,k] g_j(s_k)`` with the smooth quotient
@@ -201,6 +206,8 @@ def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
     and its limit at s' = s_j,
     ``(I + tau tau^T) f'(s_j) + (tau Xss^T + Xss tau^T) f(s_j) / 2``.
     M (3(N+1) square) is overwritten.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     n = X.shape[0]
     # every entry is assigned once (no zeroing pass): block (j, k != j) is
@@ -258,12 +265,14 @@ def _finite_part_collocation(M, X, tau_pos, xss_pos, s, D, Q, inv8pimu):
 
 
 @njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
-def _add_symmetrised_projection(G, W, M, work):
+def add_symmetrised_projection_into(G, W, M, work):
     """G += sym(W ⊗ I3 @ M): Galerkin moments of the collocated finite part.
 
     Row 3j + a of M is row a of node j, so ``(W ⊗ I3) M`` is the plain
     product of W (n x n) with M viewed as n x 9n: long contiguous rows
     (`dense.add_row_combination`).
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     n = W.shape[0]
     n3 = 3 * n
@@ -308,7 +317,7 @@ def finite_part_matrix(positions: np.ndarray, disc, viscosity: float = 1.0) -> n
     xss = disc.D @ tau_pos
     n3 = 3 * X.shape[0]
     M = np.empty((n3, n3))
-    _finite_part_collocation(M, X, np.ascontiguousarray(tau_pos), np.ascontiguousarray(xss),
+    finite_part_collocation_into(M, X, np.ascontiguousarray(tau_pos), np.ascontiguousarray(xss),
                              disc.s_position, disc.D, disc.finite_part_Q,
                              1.0 / (8.0 * np.pi * viscosity))
     return M
@@ -332,7 +341,7 @@ def galerkin_mobility(positions: np.ndarray, disc, radius: float, delta: float =
                         np.ascontiguousarray(disc.w_up * (c_up - 3.0) * inv), G_scalar)
     if finite_part:
         M = finite_part_matrix(X, disc, viscosity)
-        _add_symmetrised_projection(G, disc.W, M, np.empty((n3, n3)))
+        add_symmetrised_projection_into(G, disc.W, M, np.empty((n3, n3)))
     return G
 
 

@@ -78,12 +78,14 @@ def _wrap_coordinate(v, box):
 
 
 @njit(cache=True, error_model="numpy")
-def _wrap_deforming(points, box, strain, out, images):
+def wrap_deforming_into(points, box, strain, out, images):
     """Deforming coordinates of ``points`` wrapped into [0, box)^3.
 
     ``points`` are lab-frame; ``out[k]`` gets the deforming coordinates
     ``(x - g y, y, z)`` reduced into the primary cell and ``images[k]`` the
     integer image n with ``points[k] = to_lab(out[k]) + L (n_x + g n_y, n_y, n_z)``.
+
+    Unvalidated in-place kernel: the caller validates shapes, dtypes and values.
     """
     for k in range(points.shape[0]):
         u = points[k, 0] - strain * points[k, 1]
@@ -135,14 +137,16 @@ def _minimum_image(dr, box, strain, out, images):
 # validation helpers (shared with links / sterics / network)
 # ---------------------------------------------------------------------------
 
-def _check_box(box) -> float:
+def check_box(box) -> float:
+    """``box`` as a float; ValueError unless positive and finite."""
     box = float(box)
     if not math.isfinite(box) or box <= 0.0:
         raise ValueError(f"box must be positive and finite, got {box!r}")
     return box
 
 
-def _check_strain(strain) -> float:
+def check_strain(strain) -> float:
+    """``strain`` as a float; ValueError unless finite."""
     strain = float(strain)
     if not math.isfinite(strain):
         raise ValueError(f"strain must be finite, got {strain!r}")
@@ -187,7 +191,7 @@ def reduce_strain(strain: float) -> float:
         lab-frame translations (an integer strain maps the lattice to itself),
         but the integer labels of individual images differ.
     """
-    strain = _check_strain(strain)
+    strain = check_strain(strain)
     return strain - math.floor(strain + 0.5)
 
 
@@ -209,8 +213,8 @@ def image_shift_vectors(shifts_int, box: float, strain: float) -> np.ndarray:
         ``L (n_x + g n_y, n_y, n_z)`` per row.
     """
     shifts, single = _as_vectors(shifts_int, "shifts_int", np.int64)
-    box = _check_box(box)
-    strain = _check_strain(strain)
+    box = check_box(box)
+    strain = check_strain(strain)
     out = np.empty(shifts.shape, dtype=np.float64)
     _image_shift_vectors(shifts, box, strain, out)
     return out[0] if single else out
@@ -230,7 +234,7 @@ def to_deforming(points, strain: float) -> np.ndarray:
     -------
     ndarray, shape (..., 3)
     """
-    strain = _check_strain(strain)
+    strain = check_strain(strain)
     p = np.array(points, dtype=np.float64, copy=True)
     p[..., 0] -= strain * p[..., 1]
     return p
@@ -250,7 +254,7 @@ def to_lab(points_deforming, strain: float) -> np.ndarray:
     -------
     ndarray, shape (..., 3)
     """
-    strain = _check_strain(strain)
+    strain = check_strain(strain)
     p = np.array(points_deforming, dtype=np.float64, copy=True)
     p[..., 0] += strain * p[..., 1]
     return p
@@ -281,11 +285,11 @@ def wrap_deforming(points, box: float, strain: float):
         up to round-off.
     """
     pts, single = _as_vectors(points, "points")
-    box = _check_box(box)
-    strain = _check_strain(strain)
+    box = check_box(box)
+    strain = check_strain(strain)
     out = np.empty(pts.shape, dtype=np.float64)
     images = np.empty(pts.shape, dtype=np.int64)
-    _wrap_deforming(pts, box, strain, out, images)
+    wrap_deforming_into(pts, box, strain, out, images)
     if single:
         return out[0], images[0]
     return out, images
@@ -323,8 +327,8 @@ def minimum_image(dr, box: float, strain: float):
     matter for links and steric cut-offs well below ``L/2``.
     """
     d, single = _as_vectors(dr, "dr")
-    box = _check_box(box)
-    strain = _check_strain(strain)
+    box = check_box(box)
+    strain = check_strain(strain)
     out = np.empty(d.shape, dtype=np.float64)
     images = np.empty(d.shape, dtype=np.int64)
     _minimum_image(d, box, strain, out, images)

@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .periodic import _wrap_deforming, reduce_strain
+from .periodic import wrap_deforming_into, reduce_strain
 
 __all__ = ["StericPairList"]
 
@@ -60,7 +60,7 @@ def _cell_list(Y, box, strain, r_cut, max_cells):
     # points is zero, not the image between the wrapped cells.
     W = np.empty((n_pts, 3))
     M = np.empty((n_pts, 3), dtype=np.int64)
-    _wrap_deforming(Y, box, g, W, M)
+    wrap_deforming_into(Y, box, g, W, M)
 
     # cell counts: widest grid whose cells are still >= the required width
     nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))

@@ -87,9 +87,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from ._jit import FASTMATH
-from .links import _prepare_groups, check_positions
-from .periodic import _check_box, _check_strain, reduce_strain
+from .jit import FASTMATH
+from .links import prepare_groups, check_positions
+from .periodic import check_box, check_strain, reduce_strain
 from .steric_pairs import StericPairList
 
 __all__ = [
@@ -826,8 +826,8 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         negative eps0, or a box smaller than ``r_c sqrt(1 + g^2)``.
     """
     X = check_positions(positions, discretisation)
-    box = _check_box(box)
-    strain_g = _check_strain(strain)
+    box = check_box(box)
+    strain_g = check_strain(strain)
     g = reduce_strain(strain_g)
     radius = float(radius)
     if not math.isfinite(radius) or radius <= 0:
@@ -845,7 +845,7 @@ def steric_forces(positions, discretisation, box: float, strain: float, radius: 
         raise ValueError(f"box {box} is smaller than the steric cell width "
                          f"r_c sqrt(1 + g^2) = {r_cut * math.sqrt(1.0 + g * g)}")
     nf = X.shape[0]
-    grp, ng = _prepare_groups(groups, nf, n_groups)
+    grp, ng = prepare_groups(groups, nf, n_groups)
 
     E_up, w_pts = steric_grid(discretisation, delta, grid, spacing)
     E_up = np.ascontiguousarray(E_up, dtype=np.float64)

@@ -35,12 +35,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._jit import FASTMATH
+from .jit import FASTMATH
 
 from .dense import (cholesky_inplace, cholesky_solve_vec, clamp_spd, forward_substitution,
                     forward_vec, gram_lower)
-from .mobility import (_add_local_galerkin_pairs, _add_symmetrised_projection,
-                       _finite_part_collocation, _pair_products)
+from .mobility import (add_local_galerkin_pairs_into, add_symmetrised_projection_into,
+                       finite_part_collocation_into, pair_products_into)
 
 #: status codes written per fibre by the step kernel
 STATUS_OK = 0
@@ -216,11 +216,11 @@ def assemble_fibres_at(tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rat
 @njit(cache=True, error_model="numpy")
 def _assembly_scratch(n_pos, E_up, n_tau_up):
     """Per-chunk work arrays of `_assemble_one` (all overwritten per fibre) and
-    the fixed node-pair products HH of `_pair_products`."""
+    the fixed node-pair products HH of `pair_products_into`."""
     n3 = 3 * n_pos
     n_alpha = 2 * (n_pos - 1) + 3
     HH = np.empty((n_pos * (n_pos + 1) // 2, E_up.shape[0]))
-    _pair_products(E_up, HH)
+    pair_products_into(E_up, HH)
     return (np.empty((n3, n3)), np.empty((n3, n3)), np.empty((n3, n_alpha)), HH,
             np.empty((6, E_up.shape[0])), np.empty((n_pos, 3)), np.empty((n_tau_up, 3)),
             np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty((n_pos, 3)), np.empty(n3))
@@ -233,7 +233,7 @@ def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_sc
     n_pos = X.shape[0]
     n_tan = n_pos - 1
     G[:, :] = 0.0
-    _add_local_galerkin_pairs(G, tau_up, HH, coef_aniso, G_scalar, wab)
+    add_local_galerkin_pairs_into(G, tau_up, HH, coef_aniso, G_scalar, wab)
     if use_finite_part:
         for j in range(n_pos):
             for a in range(3):
@@ -247,8 +247,8 @@ def _galerkin_mobility(f, tau, X, tau_up, use_finite_part, inv8pimu, W, T2, G_sc
                 for m in range(n_pos):
                     acc += D[j, m] * tau_pos[m, a]
                 xss[j, a] = acc
-        _finite_part_collocation(M, X, tau_pos, xss, s_pos, D, Q, inv8pimu)
-        _add_symmetrised_projection(G, W, M, work)
+        finite_part_collocation_into(M, X, tau_pos, xss, s_pos, D, Q, inv8pimu)
+        add_symmetrised_projection_into(G, W, M, work)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -258,7 +258,7 @@ def _assemble_one(f, tau, xmp, tau_b, theta, ei, f_ext, u_extra, dt, shear_rate,
                   status, n_clamped, M, work, Y, HH, wab, X, tau_up, tau_pos, xss, force, z):
     """One fibre of `assemble_fibres_at`, written to the views A, rhs, L
     (the mobility factor) and V (M, work, Y, wab: scratch, overwritten; HH:
-    the fixed node-pair products of `_pair_products`; X (the positions, kept
+    the fixed node-pair products of `pair_products_into`; X (the positions, kept
     for `_finish_one`), tau_up, tau_pos, xss, force, z: per-fibre scratch,
     allocated once per chunk by the caller)."""
     n_pos = chi.shape[0]

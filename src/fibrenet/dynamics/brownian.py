@@ -64,7 +64,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..core._jit import FASTMATH
+from ..core.jit import FASTMATH
 from ..core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
 from ..core.mobility import straight_rod_mobility
 from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
@@ -374,11 +374,12 @@ class BrownianFibres:
     # ------------------------------------------------------------ stepping
     def _assemble(self, tau, xmp, ei, force, dt_implicit):
         s, d = self.sim, self.disc
+        inv8pimu, G_scalar, coef_aniso = s.local_mobility_operands
         assemble_fibres(tau, xmp, ei, force, self._zero, dt_implicit, 0.0,
-                        s.mobility.finite_part, s._inv8pimu,
+                        s.mobility.finite_part, inv8pimu,
                         d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
-                        d.tangent_to_position, d.tangent_to_up, d.E_up, s._G_scalar,
-                        s._coef_aniso, d.D, d.finite_part_Q, d.s_position,
+                        d.tangent_to_position, d.tangent_to_up, d.E_up, G_scalar,
+                        coef_aniso, d.D, d.finite_part_Q, d.s_position,
                         self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
         self._check("mobility factorisation failed")
 
@@ -475,6 +476,7 @@ class BrownianFibres:
         ``M_c(x±) t = K_x± A±^-1 K_x±^T t``.  Its mean is ``kT div_M M_c``.
         """
         d, s = self.disc, self.sim
+        inv8pimu, G_scalar, coef_aniso = s.local_mobility_operands
         delta = self.rfd_delta
         nf = self.n_fibres
         # the direction t = K_x w as a nodal force whose generalised force is t
@@ -485,10 +487,10 @@ class BrownianFibres:
             _rotate(self.tau, self.xmp, self.tau, w, self._V, sign * 0.5 * delta,
                     self._status, self._tau_pm, self._xmp_pm)
             assemble_fibres(self._tau_pm, self._xmp_pm, self._ei0, self._zero, self._zero,
-                            0.0, 0.0, s.mobility.finite_part, s._inv8pimu,
+                            0.0, 0.0, s.mobility.finite_part, inv8pimu,
                             d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
-                            d.tangent_to_position, d.tangent_to_up, d.E_up, s._G_scalar,
-                            s._coef_aniso, d.D, d.finite_part_Q, d.s_position,
+                            d.tangent_to_position, d.tangent_to_up, d.E_up, G_scalar,
+                            coef_aniso, d.D, d.finite_part_Q, d.s_position,
                             self._A2, self._rhs2, self._LG2, self._V2, self._status,
                             self._n_clamped)
             self._check("mobility factorisation failed (RFD)")

@@ -29,8 +29,8 @@ from ..core.coarse import CoarseFactor, coarse_operator, rigid_modes
 from ..core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_link_correction,
                            implicit_pair_correction, point_jacobians, scatter_pair_forces,
                            link_ends_by_fibre, pcg, site_jacobians)
-from ..core.links import (_link_forces, _link_hessian_blocks, _link_stress_by_group,
-                         _link_vectors, _linearised_link_forces, as_links,
+from ..core.links import (link_forces_into, link_hessian_blocks_into, link_stress_by_group_into,
+                         link_vectors_into, linearised_link_forces_into, as_links,
                          validate_link_arrays)
 from ..core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
@@ -555,6 +555,14 @@ class Simulation:
 
     # ------------------------------------------------------------ properties
     @property
+    def local_mobility_operands(self) -> tuple:
+        """``(1/(8 pi mu), G_scalar, coef_aniso)``: the fixed operands of the local
+        slender-body drag that the step kernels (`core.timestep.assemble_fibres`)
+        take: the isotropic Galerkin block (N_tau square) and the anisotropic
+        coefficient per upsampled node, both already scaled by 1/(8 pi mu)."""
+        return self._inv8pimu, self._G_scalar, self._coef_aniso
+
+    @property
     def n_fibres(self) -> int:
         return self.tau.shape[0]
 
@@ -633,7 +641,7 @@ class Simulation:
         if self._n_links:
             lk = self.links
             r = self._link_r
-            _link_vectors(X1, self.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, self.box,
+            link_vectors_into(X1, self.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, self.box,
                           g1, r)
             length = np.sqrt(np.einsum("la,la->l", r, r))
             if not length.max() < 0.5 * self.box:
@@ -724,18 +732,18 @@ class Simulation:
                 else:
                     X_n = positions_from_state(tau_b, xmp_b, d.chi)
                 g_t = self.flow.strain(t_t)
-                _link_hessian_blocks(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
+                link_hessian_blocks_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
                                      lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
                                      self._hess)
                 r_a = np.empty((self._n_links, 3))
                 f_lin = np.empty((self._n_links, 3))
-                _linearised_link_forces(X_a, X_n, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
+                linearised_link_forces_into(X_a, X_n, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
                                         lk.rest_lengths, self.crosslink_stiffness, self.box,
                                         g_a, g_t, self._hess, r_a, f_lin, link_force)
             else:
                 # explicit springs act at the assembly configuration
                 link_stress = np.zeros((self.n_groups, 3, 3))
-                _link_forces(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
+                link_forces_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
                              self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
                              self.groups)
             forces = forces + link_force
@@ -793,7 +801,7 @@ class Simulation:
         xmp_a, strain g_a), added to ``forces`` (a new array), and their
         stress (into ``other``).  Implicit sterics also add each contact's
         offset term ``-h (r_t - r_a)`` (base configuration and target strain,
-        as `links._linearised_link_forces`) and return the contact pairs for
+        as `links.linearised_link_forces_into`) and return the contact pairs for
         the coupled solve (None if there are none)."""
         st = self.sterics
         d = self.disc
@@ -892,7 +900,7 @@ class Simulation:
                                          self._alpha, theta * h, df)
                 scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
                 out = np.zeros((self.n_groups, 3, 3))
-                _link_stress_by_group(contact["r"], contact["f"] + df, contact["fibres"],
+                link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
                                       self.groups, 1.0 / self.volume, out)
                 other[:, self._steric_mech] += out
             forces = forces + force_impl
@@ -967,7 +975,7 @@ class Simulation:
         implicit force (constant part + the solved increment), split half/half
         between the two groups."""
         out = np.zeros((self.n_groups, 3, 3))
-        _link_stress_by_group(r_a, f, self.links.fibres, self.groups, 1.0 / self.volume, out)
+        link_stress_by_group_into(r_a, f, self.links.fibres, self.groups, 1.0 / self.volume, out)
         return out
 
     def _check_status(self, t0):

@@ -7,7 +7,7 @@ Procedure (``generate_network``)
 2. Time loop, step dt:
 
    * link forces of the current doubly bound links (explicit springs,
-     ``core.links._link_forces``, zero strain);
+     ``core.links.link_forces_into``, zero strain);
    * one Brownian step of all fibres (:class:`fibrenet.dynamics.brownian.BrownianFibres`)
      with those forces;
    * the linker kinetics advanced exactly over dt
@@ -63,7 +63,7 @@ import numpy as np
 
 from ..dynamics.brownian import BrownianFibres
 from ..core.chebyshev import discretisation
-from ..core.links import _link_forces
+from ..core.links import link_forces_into
 from ..core.sterics import steric_forces
 from .kinetics import (WINDOW_RULES, LinkerKinetics, OneLinkPerPairKinetics,
                        OneLinkPerSiteKinetics, SiteCapacityKinetics)
@@ -468,7 +468,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             forces = None
             if len(links[0]):
                 forces = np.zeros_like(Xn)
-                _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
+                link_forces_into(Xn, Ru, links[0], links[1], links[2], links[3],
                              cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
             if cfg.steric_eps0 > 0.0:
                 st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
@@ -481,7 +481,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             if step % cfg.rebuild_every == 0:
                 kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
             else:
-                kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
+                kin.move_sites(np.matmul(Ru, Xn))
             kin.advance(cfg.dt)
             links = kin.links()
             if len(links[0]):

@@ -294,6 +294,23 @@ class LinkerKinetics:
         else:
             self._measure_candidates()
 
+    def move_sites(self, site_positions) -> None:
+        """Move the binding sites without refreshing the candidate pairs.
+
+        The candidate pairs and their distances stay those of the last
+        `update_sites` (construction with ``rebuild_every > 1`` refreshes them
+        only every few steps); the new positions set the periodic images of
+        the links that `links` reports.
+
+        Parameters
+        ----------
+        site_positions : array_like, shape (n_fibres, N_u, 3) or (n_sites, 3)
+        """
+        X = np.ascontiguousarray(np.reshape(site_positions, (-1, 3)), dtype=np.float64)
+        if X.shape[0] != self.n_sites:
+            raise ValueError(f"site_positions: expected {self.n_sites} sites, got {X.shape[0]}")
+        self._sites = X
+
     # -- state -------------------------------------------------------------
 
     @property
