@@ -11,6 +11,7 @@ import math
 from collections import Counter
 
 import numpy as np
+from scipy.special import erfc
 
 
 # ---------------------------------------------------------------------------
@@ -148,4 +149,115 @@ def capacity_product_weights(states, pairs, rates, K_c, ell, kT):
         for p, m in links:
             v *= y[p] ** m / math.factorial(m)
         out[i] = v
+    return out
+
+
+# ---------------------------------------------------------------------------
+# sterics (fibrenet.core.sterics)
+# ---------------------------------------------------------------------------
+
+
+def steric_kernel(rho, delta):
+    """The force-shifted erfc kernel without its prefactor (0 with zero slope at r_c)."""
+    rc = 4 * delta
+    g_c = np.sqrt(2 / np.pi) / delta * np.exp(-0.5 * (rc / delta) ** 2)
+    return erfc(rho / (delta * np.sqrt(2))) - erfc(rc / (delta * np.sqrt(2))) - (rc - rho) * g_c
+
+
+def steric_kernel_force(rho, delta):
+    """-d steric_kernel / d rho (>= 0, zero at r_c)."""
+    rc = 4 * delta
+    return np.sqrt(2 / np.pi) / delta * (np.exp(-0.5 * (rho / delta) ** 2)
+                                         - np.exp(-0.5 * (rc / delta) ** 2))
+
+
+def steric_sums(X, E_up, w_up, box, eps0, strain, radius, delta, groups=None, n_groups=None):
+    """Steric force per node, energy, stress per group and closest distance
+    (fibrenet.core.sterics.steric_forces): all fine point pairs ``E_up X``
+    with weights ``w_up``, every image that can come within r_c, strain as given.
+
+    For each pair separation dr the images are ``n_y = round(dr_y/L) + o_y``,
+    ``n_x = round((dr_x - g L n_y)/L) + o_x``, ``n_z = round(dr_z/L) + o_z`` for
+    all 27 offsets o in {-1, 0, 1}^3.  Any image within ``r_c < L`` of dr has
+    ``|o| <= 1`` in every component, so this is every image that matters,
+    each exactly once (o -> n is one-to-one for a given pair).
+    """
+    nf = X.shape[0]
+    groups = np.zeros(nf, int) if groups is None else np.asarray(groups)
+    ng = groups.max() + 1 if n_groups is None else n_groups
+    Y = np.matmul(E_up, X)
+    n_up = Y.shape[1]
+    Yf = Y.reshape(-1, 3)
+    w = np.tile(w_up, nf)
+    fib = np.repeat(np.arange(nf), n_up)
+    rc = 4 * delta
+    assert rc < box
+    pre = eps0 / radius ** 2
+    ecut = erfc(rc / (delta * np.sqrt(2)))
+    energy = 0.0
+    f = np.zeros_like(Yf)
+    stress = np.zeros((ng, 3, 3))
+    dmin = np.inf
+    same = fib[:, None] == fib[None, :]
+    ww = w[:, None] * w[None, :]
+    dr = Yf[:, None, :] - Yf[None, :, :]
+    ny0 = np.round(dr[..., 1] / box)
+    nz0 = np.round(dr[..., 2] / box)
+    for oy, ox, oz in itertools.product((-1, 0, 1), repeat=3):
+        ny = ny0 + oy
+        nx = np.round((dr[..., 0] - strain * box * ny) / box) + ox
+        nz = nz0 + oz
+        r = dr - box * np.stack([nx + strain * ny, ny, nz], axis=-1)   # P - (Q + image)
+        d = np.linalg.norm(r, axis=2)
+        mask = (d < rc) & ~(same & (nx == 0) & (ny == 0) & (nz == 0))
+        if not mask.any():
+            continue
+        dmin = min(dmin, d[mask].min())
+        e = np.where(mask, pre * steric_kernel(d, delta) * ww, 0.0)
+        energy += 0.5 * e.sum()
+        mag = np.where(mask, pre * steric_kernel_force(d, delta) * ww / np.where(d > 0, d, 1), 0.0)
+        fP = mag[:, :, None] * r                       # force on P from each Q
+        f += fP.sum(axis=1)
+        s = -0.5 / box ** 3 * np.einsum("pqa,pqb->pab", r, fP)
+        np.add.at(stress, groups[fib], s)
+    F = np.matmul(E_up.T, f.reshape(nf, n_up, 3))
+    return F, energy, stress, dmin
+
+
+def steric_contact_sums(X, E, w, length, box, g, delta, eps0, radius):
+    """Contact sums of the implicit sterics (fibrenet.core.sterics): every fine
+    point pair ``E X`` (weights ``w``) of different fibres over 27 images,
+    summed per fibre pair: (PSD Hessian, weight, weight s_i, weight s_j, force on i)."""
+    Y = np.matmul(E, X)
+    s = np.linspace(0.0, length, E.shape[0])
+    pre = eps0 / radius ** 2 * math.sqrt(2 / math.pi) / delta
+    rc = 4.0 * delta
+    out = {}
+    nf = X.shape[0]
+    for i in range(nf):
+        for j in range(i + 1, nf):
+            for n0 in (-1, 0, 1):
+                for n1 in (-1, 0, 1):
+                    for n2 in (-1, 0, 1):
+                        o = box * np.array([n0 + g * n1, n1, n2])
+                        r = Y[i][:, None, :] - Y[j][None, :, :] - o
+                        d = np.linalg.norm(r, axis=2)
+                        m = d < rc
+                        if not m.any():
+                            continue
+                        ww = np.outer(w, w)
+                        inv_d = 1 / np.where(d > 0, d, 1)
+                        gauss = np.exp(-d ** 2 / (2 * delta ** 2))
+                        # force-shifted kernel; e'' is the erfc's
+                        c_f = pre * (gauss - np.exp(-0.5 * (rc / delta) ** 2)) * ww * inv_d
+                        c_h = np.where(m, pre * gauss * ww * inv_d / delta ** 2, 0.0)
+                        H = np.einsum("pq,pqa,pqb->ab", c_h, r, r)
+                        tr = c_h * d ** 2
+                        acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0,
+                                                      np.zeros(3)])
+                        acc[0] += H
+                        acc[4] += np.einsum("pq,pqa->a", np.where(m, c_f, 0.0), r)
+                        acc[1] += tr.sum()
+                        acc[2] += (tr * s[:, None]).sum()
+                        acc[3] += (tr * s[None, :]).sum()
     return out

@@ -1,7 +1,5 @@
 """Implicit steric contacts (core.sterics contacts + the coupled solve)."""
 
-import math
-
 import numba
 import numpy as np
 import pytest
@@ -11,6 +9,8 @@ from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import steric_forces, steric_grid
 from fibrenet.networks.network import random_network
 from fibrenet.dynamics.simulation import FibreBlowUp
+
+from naive import steric_contact_sums
 
 A = 0.008
 # two straight fibres crossing at ~73 degrees, centrelines 0.5 a apart
@@ -69,45 +69,6 @@ def test_implicit_contacts_are_stable_where_explicit_sterics_overshoot(eps0):
     assert g_imp[1] > 2.0
 
 
-def _brute_contact_sums(X, disc, box, g, delta, eps0, radius):
-    """Naive reference: every fine point pair of different fibres over 27 images,
-    summed per fibre pair: (PSD Hessian, weight, weight s_i, weight s_j, force on i)."""
-    E, w = steric_grid(disc, delta)
-    Y = np.matmul(E, X)
-    s = np.linspace(0.0, disc.length, E.shape[0])
-    pre = eps0 / radius ** 2 * math.sqrt(2 / math.pi) / delta
-    rc = 4.0 * delta
-    out = {}
-    nf = X.shape[0]
-    for i in range(nf):
-        for j in range(i + 1, nf):
-            for n0 in (-1, 0, 1):
-                for n1 in (-1, 0, 1):
-                    for n2 in (-1, 0, 1):
-                        o = box * np.array([n0 + g * n1, n1, n2])
-                        r = Y[i][:, None, :] - Y[j][None, :, :] - o
-                        d = np.linalg.norm(r, axis=2)
-                        m = d < rc
-                        if not m.any():
-                            continue
-                        ww = np.outer(w, w)
-                        inv_d = 1 / np.where(d > 0, d, 1)
-                        gauss = np.exp(-d ** 2 / (2 * delta ** 2))
-                        # force-shifted kernel; e'' is the erfc's
-                        c_f = pre * (gauss - np.exp(-0.5 * (rc / delta) ** 2)) * ww * inv_d
-                        c_h = np.where(m, pre * gauss * ww * inv_d / delta ** 2, 0.0)
-                        H = np.einsum("pq,pqa,pqb->ab", c_h, r, r)
-                        tr = c_h * d ** 2
-                        acc = out.setdefault((i, j), [np.zeros((3, 3)), 0.0, 0.0, 0.0,
-                                                      np.zeros(3)])
-                        acc[0] += H
-                        acc[4] += np.einsum("pq,pqa->a", np.where(m, c_f, 0.0), r)
-                        acc[1] += tr.sum()
-                        acc[2] += (tr * s[:, None]).sum()
-                        acc[3] += (tr * s[None, :]).sum()
-    return out
-
-
 @pytest.mark.parametrize("method", ["two_level", "direct"])
 def test_contacts_sum_to_the_naive_pair_hessian(method):
     """Per fibre pair, the contacts' Hessians, Hessian-weighted arc lengths and
@@ -118,7 +79,8 @@ def test_contacts_sum_to_the_naive_pair_hessian(method):
     box, g, delta = 0.8, 0.37, A
     res, con = steric_forces(net.positions, disc, box, g, A, 1.0, contacts=True,
                              method=method)
-    ref = _brute_contact_sums(net.positions, disc, box, g, delta, 1.0, A)
+    E, w = steric_grid(disc, delta)
+    ref = steric_contact_sums(net.positions, E, w, disc.length, box, g, delta, 1.0, A)
     assert len(ref) >= 5
     got = {}
     for k, (i, j) in enumerate(con.fibres):

@@ -1,7 +1,5 @@
 """Steric repulsion: gradient consistency, cell list vs brute force, exclusions."""
 
-import itertools
-
 import numpy as np
 import pytest
 from scipy.special import erfc
@@ -9,24 +7,12 @@ from scipy.special import erfc
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import pair_energy, steric_cutoff, steric_forces
 
+from naive import steric_kernel, steric_sums
+
 N = 8
 BOX = 1.5
 DISC = discretisation(N, 3, 1.0)
 EPS0 = 1e-3
-
-
-def e_hat(rho, delta):
-    """The force-shifted erfc kernel without its prefactor (0 with zero slope at r_c)."""
-    rc = 4 * delta
-    g_c = np.sqrt(2 / np.pi) / delta * np.exp(-0.5 * (rc / delta) ** 2)
-    return erfc(rho / (delta * np.sqrt(2))) - erfc(rc / (delta * np.sqrt(2))) - (rc - rho) * g_c
-
-
-def f_hat(rho, delta):
-    """-d e_hat / d rho (>= 0, zero at r_c)."""
-    rc = 4 * delta
-    return np.sqrt(2 / np.pi) / delta * (np.exp(-0.5 * (rho / delta) ** 2)
-                                         - np.exp(-0.5 * (rc / delta) ** 2))
 
 
 def random_fibres(n, seed, bend=0.05):
@@ -38,57 +24,6 @@ def random_fibres(n, seed, bend=0.05):
     X = c[:, None, :] + (s - 0.5)[None, :, None] * p[:, None, :]
     X += bend * rng.standard_normal((n, 1, 3)) * np.sin(np.pi * s)[None, :, None]
     return X
-
-
-def brute_force(X, strain, radius, delta, groups=None, n_groups=None):
-    """All point pairs, every image that can come within r_c, strain as given.
-
-    For each pair separation dr the images are ``n_y = round(dr_y/L) + o_y``,
-    ``n_x = round((dr_x - g L n_y)/L) + o_x``, ``n_z = round(dr_z/L) + o_z`` for
-    all 27 offsets o in {-1, 0, 1}^3.  Any image within ``r_c < L`` of dr has
-    ``|o| <= 1`` in every component, so this is every image that matters,
-    each exactly once (o -> n is one-to-one for a given pair).
-    """
-    nf = X.shape[0]
-    groups = np.zeros(nf, int) if groups is None else np.asarray(groups)
-    ng = groups.max() + 1 if n_groups is None else n_groups
-    Y = np.matmul(DISC.E_up, X)
-    n_up = Y.shape[1]
-    Yf = Y.reshape(-1, 3)
-    w = np.tile(DISC.w_up, nf)
-    fib = np.repeat(np.arange(nf), n_up)
-    rc = 4 * delta
-    assert rc < BOX
-    pre = EPS0 / radius ** 2
-    ecut = erfc(rc / (delta * np.sqrt(2)))
-    energy = 0.0
-    f = np.zeros_like(Yf)
-    stress = np.zeros((ng, 3, 3))
-    dmin = np.inf
-    same = fib[:, None] == fib[None, :]
-    ww = w[:, None] * w[None, :]
-    dr = Yf[:, None, :] - Yf[None, :, :]
-    ny0 = np.round(dr[..., 1] / BOX)
-    nz0 = np.round(dr[..., 2] / BOX)
-    for oy, ox, oz in itertools.product((-1, 0, 1), repeat=3):
-        ny = ny0 + oy
-        nx = np.round((dr[..., 0] - strain * BOX * ny) / BOX) + ox
-        nz = nz0 + oz
-        r = dr - BOX * np.stack([nx + strain * ny, ny, nz], axis=-1)   # P - (Q + image)
-        d = np.linalg.norm(r, axis=2)
-        mask = (d < rc) & ~(same & (nx == 0) & (ny == 0) & (nz == 0))
-        if not mask.any():
-            continue
-        dmin = min(dmin, d[mask].min())
-        e = np.where(mask, pre * e_hat(d, delta) * ww, 0.0)
-        energy += 0.5 * e.sum()
-        mag = np.where(mask, pre * f_hat(d, delta) * ww / np.where(d > 0, d, 1), 0.0)
-        fP = mag[:, :, None] * r                       # force on P from each Q
-        f += fP.sum(axis=1)
-        s = -0.5 / BOX ** 3 * np.einsum("pqa,pqb->pab", r, fP)
-        np.add.at(stress, groups[fib], s)
-    F = np.matmul(DISC.E_up.T, f.reshape(nf, n_up, 3))
-    return F, energy, stress, dmin
 
 
 def test_pair_energy_is_repulsive_erfc_and_truncated():
@@ -144,7 +79,7 @@ def test_cell_list_equals_brute_force(strain, delta, max_cells):
     groups = np.array([0, 1] * 10)
     res = steric_forces(X, DISC, BOX, strain, delta, EPS0, delta, groups=groups,
                         max_cells=max_cells, grid="upsampled")
-    F, e, s, dmin = brute_force(X, strain, delta, delta, groups)
+    F, e, s, dmin = steric_sums(X, DISC.E_up, DISC.w_up, BOX, EPS0, strain, delta, delta, groups)
     assert e > 0
     assert res.energy == pytest.approx(e, rel=1e-12)
     np.testing.assert_allclose(res.forces, F, rtol=0, atol=1e-12 * np.abs(F).max())
@@ -172,7 +107,7 @@ def test_no_self_fibre_interaction():
     # a second coil next to it: only the inter-fibre pairs count
     X2 = np.stack([coil, coil + [0.03, 0.0, 0.0]])
     res2 = steric_forces(X2, DISC, BOX, 0.3, 0.02, EPS0, grid="upsampled")
-    F, e, stress, dmin = brute_force(X2, 0.3, 0.02, 0.02)
+    F, e, stress, dmin = steric_sums(X2, DISC.E_up, DISC.w_up, BOX, EPS0, 0.3, 0.02, 0.02)
     assert res2.energy > 0
     assert res2.energy == pytest.approx(e, rel=1e-12)
     assert res2.min_distance == pytest.approx(dmin, rel=1e-12)
@@ -190,7 +125,7 @@ def test_fibre_sees_its_own_periodic_image():
     X = (np.stack([s, zero, zero], 1) + 0.75)[None]
     delta = 0.15                                        # r_c = 0.6 > 0.5
     res = steric_forces(X, DISC, BOX, 0.0, delta, EPS0, delta, grid="upsampled")
-    F, e, stress, dmin = brute_force(X, 0.0, delta, delta)
+    F, e, stress, dmin = steric_sums(X, DISC.E_up, DISC.w_up, BOX, EPS0, 0.0, delta, delta)
     assert res.min_distance == pytest.approx(0.5, rel=1e-12) == dmin
     assert res.energy > 0 and res.energy == pytest.approx(e, rel=1e-12)
     # the two images push the fibre equally from both ends: no net force,
@@ -216,7 +151,7 @@ def test_min_distance_of_two_crossing_fibres():
     expected = np.sqrt(0.03 ** 2 + 2 * off ** 2)
     assert expected < steric_cutoff(delta)
     assert res.min_distance == pytest.approx(expected, rel=1e-12)
-    F, e, stress, dmin = brute_force(X, g, delta, delta)
+    F, e, stress, dmin = steric_sums(X, DISC.E_up, DISC.w_up, BOX, EPS0, g, delta, delta)
     assert dmin == pytest.approx(expected, rel=1e-12)
     assert res.energy == pytest.approx(e, rel=1e-12)
     # the pair pushes apart along y: fibre 0 (just below the image) goes down
@@ -242,22 +177,22 @@ def test_deterministic_and_validated():
 
 def _exact_crossing_energy(r, radius, eps0, delta):
     """Two perpendicular straight fibres whose axes pass r apart, crossing
-    far from their ends: E = (eps0/a^2) 2 pi int_r^rc e_hat(rho) rho drho."""
+    far from their ends: E = (eps0/a^2) 2 pi int_r^rc steric_kernel(rho) rho drho."""
     from scipy.integrate import quad
 
     rc = steric_cutoff(delta)
-    val, _ = quad(lambda p: e_hat(p, delta) * p, r, rc, epsabs=0, epsrel=1e-13)
+    val, _ = quad(lambda p: steric_kernel(p, delta) * p, r, rc, epsabs=0, epsrel=1e-13)
     return eps0 / radius ** 2 * 2 * np.pi * val
 
 
 def _exact_parallel_energy(r, radius, eps0, delta, length=1.0):
     """Two parallel straight fibres side by side, r apart, ends aligned:
-    E = (eps0/a^2) int_{-l}^{l} (l - |u|) e_hat(sqrt(r^2 + u^2)) du."""
+    E = (eps0/a^2) int_{-l}^{l} (l - |u|) steric_kernel(sqrt(r^2 + u^2)) du."""
     from scipy.integrate import quad
 
     rc = steric_cutoff(delta)
     umax = np.sqrt(max(rc ** 2 - r ** 2, 0.0))
-    val, _ = quad(lambda u: (length - u) * e_hat(np.hypot(r, u), delta), 0.0, umax,
+    val, _ = quad(lambda u: (length - u) * steric_kernel(np.hypot(r, u), delta), 0.0, umax,
                   epsabs=0, epsrel=1e-13)
     return eps0 / radius ** 2 * 2 * val
 
