@@ -1,4 +1,5 @@
-"""The paper's findings as criteria (fibrenet.analysis.findings) on synthetic analyses with known verdicts."""
+"""The paper's findings as criteria (fibrenet.analysis.findings) on synthetic analyses
+with known verdicts."""
 
 import numpy as np
 import pandas as pd

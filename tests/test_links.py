@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from fibrenet.core.chebyshev import discretisation
-from fibrenet.core.links import (Links, linearised_link_forces_into, link_forces, link_hessian_blocks,
-                                 link_vectors)
+from fibrenet.core.links import (Links, linearised_link_forces_into, link_forces,
+                                 link_hessian_blocks, link_vectors)
 from fibrenet.core.periodic import (image_shift_vectors, minimum_image, reduce_strain,
                                     to_lab, wrap_deforming)
 
@@ -261,7 +261,7 @@ def _linearised(X_a, X_n, links, g_a, g_t):
     f = np.empty((len(links), 3))
     nodal = np.zeros_like(X_a)
     linearised_link_forces_into(X_a, X_n, DISC.R_uniform, links.fibres, links.sites, links.shifts,
-                            links.rest_lengths, K, BOX, g_a, g_t, H, r_a, f, nodal)
+                                links.rest_lengths, K, BOX, g_a, g_t, H, r_a, f, nodal)
     return r_a, f, nodal
 
 

@@ -26,7 +26,8 @@ if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.en
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
 from .dynamics.flow import NoFlow, OscillatoryShear, SteadyShear  # noqa: E402
-from .dynamics.simulation import FibreBlowUp, Mobility, Simulation, Sterics, straight_fibres  # noqa: E402
+from .dynamics.simulation import (FibreBlowUp, Mobility, Simulation, Sterics,  # noqa: E402
+                                  straight_fibres)
 
 __all__ = ["Simulation", "Mobility", "straight_fibres", "SteadyShear", "OscillatoryShear",
            "NoFlow", "FibreBlowUp", "Sterics", "__version__"]

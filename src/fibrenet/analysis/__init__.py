@@ -1,4 +1,4 @@
-"""Analysis of shear runs: rheology of one stress series, collection, variance, findings, frequency sweep.
+"""Analysis of shear runs: rheology of a stress series, collection, variance, findings, frequency.
 
 The rheology functions (``fibrenet.analysis.rheology``) are re-exported here,
 so ``from fibrenet.analysis import fourier_coefficients`` works; the other

@@ -124,7 +124,7 @@ def _add_link_stress(stress_out, gi, gj, r, f, inv_volume):
 
 @njit(cache=True, error_model="numpy")
 def link_forces_into(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
-                 stiffness, box, strain, forces_out, stress_out, fibre_group):
+                     stiffness, box, strain, forces_out, stress_out, fibre_group):
     """Accumulate link forces and stress; return the total link energy.
 
     Parameters
@@ -198,7 +198,7 @@ def link_stress_by_group_into(r, f, link_fibres, fibre_group, inv_volume, stress
 
 @njit(cache=True, error_model="numpy")
 def link_hessian_blocks_into(X, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
-                         stiffness, box, strain, out):
+                             stiffness, box, strain, out):
     """Positive semi-definite part of ``d^2 E_k / dr^2`` per link into ``out`` (nl, 3, 3).
 
     The exact Hessian of ``(K_c/2)(|r| - ell)^2`` is
@@ -241,8 +241,8 @@ def link_hessian_blocks_into(X, R_u, link_fibres, link_sites, link_shifts, rest_
 
 @njit(cache=True, error_model="numpy")
 def linearised_link_forces_into(X_a, X_n, R_u, link_fibres, link_sites, link_shifts, rest_lengths,
-                            stiffness, box, strain_a, strain_t, hess, r_a_out, f_out,
-                            forces_out):
+                                stiffness, box, strain_a, strain_t, hess, r_a_out, f_out,
+                                forces_out):
     """Constant part of the implicit (linearised) link forces of one step.
 
     The implicit step wants each link force at its target link vector
@@ -565,7 +565,7 @@ def link_forces(positions, links, discretisation, stiffness: float, box: float,
     forces = np.zeros_like(X)
     stress = np.zeros((ng, 3, 3), dtype=np.float64)
     energy = link_forces_into(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
-                          stiffness, box, strain, forces, stress, g)
+                              stiffness, box, strain, forces, stress, g)
     return LinkResult(forces, float(energy), stress)
 
 
@@ -590,5 +590,5 @@ def link_hessian_blocks(positions, links, discretisation, stiffness: float, box:
     stiffness = _check_stiffness(stiffness)
     out = np.empty((len(L), 3, 3), dtype=np.float64)
     link_hessian_blocks_into(X, R_u, L.fibres, L.sites, L.shifts, L.rest_lengths,
-                         stiffness, box, strain, out)
+                             stiffness, box, strain, out)
     return out

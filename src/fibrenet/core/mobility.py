@@ -318,8 +318,8 @@ def finite_part_matrix(positions: np.ndarray, disc, viscosity: float = 1.0) -> n
     n3 = 3 * X.shape[0]
     M = np.empty((n3, n3))
     finite_part_collocation_into(M, X, np.ascontiguousarray(tau_pos), np.ascontiguousarray(xss),
-                             disc.s_position, disc.D, disc.finite_part_Q,
-                             1.0 / (8.0 * np.pi * viscosity))
+                                 disc.s_position, disc.D, disc.finite_part_Q,
+                                 1.0 / (8.0 * np.pi * viscosity))
     return M
 
 

@@ -642,7 +642,7 @@ class Simulation:
             lk = self.links
             r = self._link_r
             link_vectors_into(X1, self.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, self.box,
-                          g1, r)
+                              g1, r)
             length = np.sqrt(np.einsum("la,la->l", r, r))
             if not length.max() < 0.5 * self.box:
                 k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
@@ -733,19 +733,19 @@ class Simulation:
                     X_n = positions_from_state(tau_b, xmp_b, d.chi)
                 g_t = self.flow.strain(t_t)
                 link_hessian_blocks_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
-                                     lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
-                                     self._hess)
+                                         lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
+                                         self._hess)
                 r_a = np.empty((self._n_links, 3))
                 f_lin = np.empty((self._n_links, 3))
                 linearised_link_forces_into(X_a, X_n, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
-                                        lk.rest_lengths, self.crosslink_stiffness, self.box,
-                                        g_a, g_t, self._hess, r_a, f_lin, link_force)
+                                            lk.rest_lengths, self.crosslink_stiffness, self.box,
+                                            g_a, g_t, self._hess, r_a, f_lin, link_force)
             else:
                 # explicit springs act at the assembly configuration
                 link_stress = np.zeros((self.n_groups, 3, 3))
                 link_forces_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
-                             self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
-                             self.groups)
+                                 self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
+                                 self.groups)
             forces = forces + link_force
         contact = None
         if self.sterics is not None:
@@ -901,7 +901,7 @@ class Simulation:
                 scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
                 out = np.zeros((self.n_groups, 3, 3))
                 link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
-                                      self.groups, 1.0 / self.volume, out)
+                                          self.groups, 1.0 / self.volume, out)
                 other[:, self._steric_mech] += out
             forces = forces + force_impl
         else:

@@ -1,1 +1,1 @@
-"""Cross-linked networks: the file format, construction, linker kinetics, percolation, connectivity."""
+"""Cross-linked networks: file format, construction, linker kinetics, percolation, connectivity."""

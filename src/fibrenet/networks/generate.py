@@ -469,7 +469,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             if len(links[0]):
                 forces = np.zeros_like(Xn)
                 link_forces_into(Xn, Ru, links[0], links[1], links[2], links[3],
-                             cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
+                                 cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
             if cfg.steric_eps0 > 0.0:
                 st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
                                    energy=False)
