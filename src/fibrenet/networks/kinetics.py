@@ -59,7 +59,7 @@ Limitations
 -----------
 The candidate pairs (and their rates) are found at construction and, as the
 fibres move, by `update_sites` (a Verlet list), with a periodic k-d tree
-(``scipy.spatial.cKDTree``, as :func:`fibrenet.network.random_network` does)
+(``scipy.spatial.cKDTree``, as :func:`fibrenet.networks.network.random_network` does)
 at zero strain (construction does not shear), and every doubly bound link is
 reported with the minimum-image shift of its two sites.  The
 per-event cost is ``O(n_sites + n_candidate_pairs)`` (propensities recomputed
@@ -76,7 +76,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from .core.periodic import minimum_image
+from ..core.periodic import minimum_image
 
 __all__ = ["LinkerKinetics", "OneLinkPerSiteKinetics", "OneLinkPerPairKinetics",
            "SiteCapacityKinetics", "binding_range", "site_capacity", "EMPTY",
@@ -293,6 +293,23 @@ class LinkerKinetics:
             self._find_candidates()
         else:
             self._measure_candidates()
+
+    def move_sites(self, site_positions) -> None:
+        """Move the binding sites without refreshing the candidate pairs.
+
+        The candidate pairs and their distances stay those of the last
+        `update_sites` (construction with ``rebuild_every > 1`` refreshes them
+        only every few steps); the new positions set the periodic images of
+        the links that `links` reports.
+
+        Parameters
+        ----------
+        site_positions : array_like, shape (n_fibres, N_u, 3) or (n_sites, 3)
+        """
+        X = np.ascontiguousarray(np.reshape(site_positions, (-1, 3)), dtype=np.float64)
+        if X.shape[0] != self.n_sites:
+            raise ValueError(f"site_positions: expected {self.n_sites} sites, got {X.shape[0]}")
+        self._sites = X
 
     # -- state -------------------------------------------------------------
 

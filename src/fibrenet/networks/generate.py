@@ -7,11 +7,11 @@ Procedure (``generate_network``)
 2. Time loop, step dt:
 
    * link forces of the current doubly bound links (explicit springs,
-     ``core.links._link_forces``, zero strain);
-   * one Brownian step of all fibres (:class:`fibrenet.brownian.BrownianFibres`)
+     ``core.links.link_forces_into``, zero strain);
+   * one Brownian step of all fibres (:class:`fibrenet.dynamics.brownian.BrownianFibres`)
      with those forces;
    * the linker kinetics advanced exactly over dt
-     (:class:`fibrenet.kinetics.LinkerKinetics`, Gillespie) on the site
+     (:class:`fibrenet.networks.kinetics.LinkerKinetics`, Gillespie) on the site
      positions of the new configuration.  The kinetics object is built once;
      its site positions are updated every step and its candidate pairs
      (periodic k-d tree, the binding window of the site model: see ``docs/kinetics.md``)
@@ -61,24 +61,24 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .brownian import BrownianFibres
-from .core.chebyshev import discretisation
-from .core.links import _link_forces
-from .core.sterics import steric_forces
+from ..dynamics.brownian import BrownianFibres
+from ..core.chebyshev import discretisation
+from ..core.links import link_forces_into
+from ..core.sterics import steric_forces
 from .kinetics import (WINDOW_RULES, LinkerKinetics, OneLinkPerPairKinetics,
                        OneLinkPerSiteKinetics, SiteCapacityKinetics)
 
-#: linker site models (see fibrenet.kinetics)
+#: linker site models (see fibrenet.networks.kinetics)
 SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
                "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics,
                "site_capacity": SiteCapacityKinetics}
-from .interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
-from .io import atomic_path, prepare_output
+from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
+from ..io import atomic_path, prepare_output
 from .network import Network
 from .percolation import percolation
-from .provenance import code_version
-from .units import scaled
-from .simulation import Mobility, straight_fibres
+from ..provenance import code_version
+from ..units import scaled
+from ..dynamics.simulation import Mobility, straight_fibres
 
 __all__ = ["GenerateConfig", "generate_network", "read_history", "clear_placement",
            "segment_distances"]
@@ -172,7 +172,7 @@ class GenerateConfig:
             raise ValueError(f"initial_clearance ({self.initial_clearance}) must be below box/2")
         real("t_max", 0.0, strict=True)
         real("delta", 0.0)
-        from .brownian import MOBILITY_MODELS
+        from ..dynamics.brownian import MOBILITY_MODELS
         if self.site_model not in SITE_MODELS:
             raise ValueError(f"site_model must be one of {sorted(SITE_MODELS)}, got "
                              f"{self.site_model!r}")
@@ -468,8 +468,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             forces = None
             if len(links[0]):
                 forces = np.zeros_like(Xn)
-                _link_forces(Xn, Ru, links[0], links[1], links[2], links[3],
-                             cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
+                link_forces_into(Xn, Ru, links[0], links[1], links[2], links[3],
+                                 cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
             if cfg.steric_eps0 > 0.0:
                 st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
                                    energy=False)
@@ -481,7 +481,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
             if step % cfg.rebuild_every == 0:
                 kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
             else:
-                kin._sites = np.ascontiguousarray(np.matmul(Ru, Xn).reshape(-1, 3))
+                kin.move_sites(np.matmul(Ru, Xn))
             kin.advance(cfg.dt)
             links = kin.links()
             if len(links[0]):
@@ -517,7 +517,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     Xn = bf.positions
     attrs = dict(provenance_attrs or {})
     attrs.update({
-        "generator": "fibrenet.generate.generate_network",
+        "generator": "fibrenet.networks.generate.generate_network",
         "seed": int(seed), "steady": int(steady), "t_end": float(bf.time),
         "construction_steps": int(step), "construction_wall_seconds": float(wall),
         "brownian_kT": cfg.kT, "construction_bending_stiffness": cfg.bending_stiffness,
@@ -576,7 +576,7 @@ def _check_link_lengths(X, Ru, links, box, step, time):
     b = np.einsum("lj,lja->la", Ru[sit[:, 1]], X[fib[:, 1]])
     r = np.linalg.norm(a - b - box * links[2], axis=1)
     if not r.max() < 0.5 * box:
-        from .simulation import FibreBlowUp
+        from ..dynamics.simulation import FibreBlowUp
 
         k = int(np.argmax(np.where(np.isfinite(r), r, np.inf)))
         raise FibreBlowUp(step, time, int(fib[k, 0]), f"link {k} stretched to {r[k]:.3g} >= "

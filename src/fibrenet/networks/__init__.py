@@ -1,0 +1,1 @@
+"""Cross-linked networks: file format, construction, linker kinetics, percolation, connectivity."""
