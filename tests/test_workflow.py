@@ -217,3 +217,29 @@ def test_calibration_config_errors_name_the_key(workdir, tmp_path, config, messa
     res = snakemake(workdir, "calibration", "-n", "--configfile", str(bad))
     assert res.returncode != 0
     assert message in res.stderr + res.stdout
+
+
+def test_schema_dataclass_and_cli_share_their_shear_defaults():
+    """One set of defaults: every `shear` key of the schema with a default
+    has the same default in `ShearConfig` and in `fibrenet shear`."""
+    import dataclasses
+
+    import yaml
+
+    from fibrenet.cli import build_parser
+    from fibrenet.runs.shear import ShearConfig
+
+    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    props = schema["properties"]["shear"]["properties"]
+    fields = {f.name: f.default for f in dataclasses.fields(ShearConfig)}
+    shear_cli = build_parser()._subparsers._group_actions[0].choices["shear"]
+    cli = {a.dest: a.default for a in shear_cli._actions}
+    checked = []
+    for key, spec in props.items():
+        if "default" not in spec or key not in fields:
+            continue
+        assert spec["default"] == fields[key], (key, spec["default"], fields[key])
+        assert cli[key] == fields[key], (key, cli[key], fields[key])
+        checked.append(key)
+    assert {"sterics", "link_scheme", "time_scheme", "steric_eps0", "relax_time",
+            "samples_per_cycle", "crosslink_stiffness", "theta"} <= set(checked)

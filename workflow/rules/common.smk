@@ -111,7 +111,7 @@ def steric_args(sh=None):
     rerun by Snakemake's params trigger.
     """
     sh = config["shear"] if sh is None else sh
-    if sh.get("sterics", True):
+    if sh.get("sterics", False):
         out = (f"--sterics --steric-eps0 {sh.get('steric_eps0', 1.0)} "
                f"--steric-scheme {sh.get('steric_scheme', 'implicit')}")
     else:
@@ -128,7 +128,7 @@ def shear_options(sh):
         f"--samples-per-cycle {sh.get('samples_per_cycle', 100)} "
         f"--crosslink-stiffness {sh.get('crosslink_stiffness', 800.0)} "
         f"--mobility {sh.get('mobility', 'sbt')} {steric_args(sh)} "
-        f"--link-scheme {sh.get('link_scheme', 'implicit')} "
+        f"--link-scheme {sh.get('link_scheme', 'explicit')} "
         f"--time-scheme {sh.get('time_scheme', 'backward_euler')} "
         f"--theta {sh.get('theta', 0.5)}"
     )

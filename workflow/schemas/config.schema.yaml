@@ -88,11 +88,11 @@ properties:
       samples_per_cycle: {type: integer, minimum: 1, default: 100}
       crosslink_stiffness: {type: number, minimum: 0, default: 800.0}
       mobility: {type: string, enum: [sbt, local], default: sbt}
-      sterics: {type: boolean, default: true}
+      sterics: {type: boolean, default: false}
       steric_eps0: {type: number, minimum: 0, default: 1.0}
       steric_scheme: {type: string, enum: [implicit, explicit], default: implicit}
       relax_time: {type: number, minimum: 0, default: 0.0}
-      link_scheme: {type: string, enum: [explicit, implicit], default: implicit}
+      link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}
     required: [cycles, dt]
