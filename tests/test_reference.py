@@ -138,7 +138,11 @@ def _compare(arrays, computed, prefix, same_machine, rtol):
             np.testing.assert_allclose(new, ref, rtol=0, atol=rtol * scale, err_msg=k)
 
 
+@pytest.mark.slow
 def test_sheared_network_with_links_and_sterics(stored, tmp_path):
+    # slow (about 30 s within the suite, several minutes alone with a cold
+    # numba cache): the default suite keeps the analysis case, and the
+    # bitwise cold-cache test below covers all three
     # solver_rtol at dt 1e-3: 25 dt^2 = 2.5e-5 per step, over SHEAR_STEPS steps
     _compare(stored, shear_case(tmp_path), "shear_", False, rtol=SHEAR_STEPS * 2.5e-5)
 

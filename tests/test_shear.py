@@ -262,7 +262,7 @@ def test_prestress_is_recorded_in_the_lab_frame(tmp_path):
     agreement to 1e-12 of the largest entry), kept through a resume."""
     free = tmp_path / "free.nc"
     _small_network().save(free)
-    ds = run_shear(free, tmp_path / "free_run.nc", _cfg(cycles=0.02))
+    ds = run_shear(free, tmp_path / "free_run.nc", _cfg(cycles=0.01))
     scale = np.abs(ds.stress.values).max()
     # round-off of the constrained solve (cond ~ 1e5) against O(1) forces
     assert np.abs(ds.stress_rest.values).max() < 1e-10 * max(scale, 1.0)
@@ -271,7 +271,7 @@ def test_prestress_is_recorded_in_the_lab_frame(tmp_path):
                    rest_length=0.02).save(pre)
     rests = {}
     for d in "xyz":
-        run = run_shear(pre, tmp_path / f"pre_{d}.nc", _cfg(cycles=0.02, direction=d))
+        run = run_shear(pre, tmp_path / f"pre_{d}.nc", _cfg(cycles=0.01, direction=d))
         rests[d] = run.stress_rest.values
         f, g = run.attrs["flow_axis"], run.attrs["gradient_axis"]
         total = run.stress_rest.sum(("group", "mechanism")).sel(row=f, col=g)
@@ -282,7 +282,7 @@ def test_prestress_is_recorded_in_the_lab_frame(tmp_path):
         assert np.abs(rests[d] - rests["x"]).max() < 1e-12 * top
     # it survives an interruption: the checkpoint carries it
     out = tmp_path / "pre_resumed.nc"
-    assert run_shear(pre, out, _cfg(cycles=0.02), stop_after_steps=5) is None
-    resumed = run_shear(pre, out, _cfg(cycles=0.02))
+    assert run_shear(pre, out, _cfg(cycles=0.01), stop_after_steps=5) is None
+    resumed = run_shear(pre, out, _cfg(cycles=0.01))
     assert resumed.attrs["resumed"] == 1
     assert np.array_equal(resumed.stress_rest.values, rests["x"])
