@@ -164,6 +164,7 @@ def test_stress_of_straight_rod_in_shear_matches_per_fibre_forces():
     assert s[0, 1] > 0 and abs(s[0, 1] - s[1, 0]) < 1e-9 * abs(s[0, 1])
 
 
+@pytest.mark.slow  # about 1.6 minutes, nearly all compiling in a fresh process
 def test_fused_step_is_bitwise_the_split_step(tmp_path):
     """The one-pass kernel for independent fibres (`step_fibres_at`) does the same
     arithmetic as assembly -> tension -> solve -> update: identical to the bit,
