@@ -64,10 +64,7 @@ rule calibration_network:
         runtime=resources_for("network", "runtime", 120),
         mem_mb=resources_for("network", "mem_mb", 2000),
     shell:
-        "export NUMBA_NUM_THREADS={threads}; "
-        "(date; "
-        "fibrenet {params.command} --out {output} && python -m fibrenet.networks.summary {output}; "
-        "status=$?; date; exit $status) > {log} 2>&1"
+        NETWORK_SHELL
 
 
 rule calibration_shear:
@@ -87,10 +84,7 @@ rule calibration_shear:
         runtime=resources_for("shear", "runtime", 1440),
         mem_mb=resources_for("shear", "mem_mb", 4000),
     shell:
-        "export NUMBA_NUM_THREADS={threads}; "
-        "fibrenet shear {input.network} --out {output} --ei {params.ei} "
-        "--amplitude {wildcards.amplitude} --direction {wildcards.direction} "
-        "{params.options} --variant {wildcards.variant} > {log} 2>&1"
+        SHEAR_SHELL
 
 
 rule calibration_collect:

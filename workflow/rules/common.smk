@@ -64,6 +64,23 @@ def resources_for(step, key, default):
     return int(config.get("resources", {}).get(step, {}).get(key, default))
 
 
+#: the shell command of every shear rule (matrix, calibration, frequency sweep):
+#: its params give `ei` and `options` (`shear_options`, plus `--frequency` if any)
+SHEAR_SHELL = (
+    "export NUMBA_NUM_THREADS={threads}; "
+    "fibrenet shear {input.network} --out {output} --ei {params.ei} "
+    "--amplitude {wildcards.amplitude} --direction {wildcards.direction} "
+    "{params.options} --variant {wildcards.variant} > {log} 2>&1"
+)
+#: the shell command of every network rule: its params give `command` (`network_args`)
+NETWORK_SHELL = (
+    "export NUMBA_NUM_THREADS={threads}; "
+    "(date; "
+    "fibrenet {params.command} --out {output} && python -m fibrenet.networks.summary {output}; "
+    "status=$?; date; exit $status) > {log} 2>&1"
+)
+
+
 def network_args(net, seed):
     """`fibrenet generate` (Brownian construction) or `random-network` (test
     bed) arguments for the network settings `net` (a `network` section)."""

@@ -79,10 +79,7 @@ rule frequency_shear:
         runtime=resources_for("shear", "runtime", 1440),
         mem_mb=resources_for("shear", "mem_mb", 4000),
     shell:
-        "export NUMBA_NUM_THREADS={threads}; "
-        "fibrenet shear {input.network} --out {output} --ei {params.ei} "
-        "--amplitude {wildcards.amplitude} --direction {wildcards.direction} "
-        "{params.options} --variant {wildcards.variant} > {log} 2>&1"
+        SHEAR_SHELL
 
 
 rule frequency_analyse:

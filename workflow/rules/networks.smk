@@ -17,7 +17,4 @@ rule network:
         runtime=resources_for("network", "runtime", 120),
         mem_mb=resources_for("network", "mem_mb", 2000),
     shell:
-        "export NUMBA_NUM_THREADS={threads}; "
-        "(date; "
-        "fibrenet {params.command} --out {output} && python -m fibrenet.networks.summary {output}; "
-        "status=$?; date; exit $status) > {log} 2>&1"
+        NETWORK_SHELL

@@ -18,7 +18,4 @@ rule shear:
         runtime=resources_for("shear", "runtime", 1440),
         mem_mb=resources_for("shear", "mem_mb", 4000),
     shell:
-        "export NUMBA_NUM_THREADS={threads}; "
-        "fibrenet shear {input.network} --out {output} --ei {params.ei} "
-        "--amplitude {wildcards.amplitude} --direction {wildcards.direction} "
-        "{params.options} --variant {wildcards.variant} > {log} 2>&1"
+        SHEAR_SHELL

@@ -34,6 +34,19 @@ __all__ = ["FIGURES", "make_figure"]
 log = logging.getLogger(__name__)
 
 
+def check_figure_path(out_path) -> tuple[str, str]:
+    """``(path, suffix)`` of a figure file to write; ValueError for a suffix
+    other than .png / .pdf or a missing output folder."""
+    out_path = os.fspath(out_path)
+    suffix = os.path.splitext(out_path)[1].lower()
+    if suffix not in SUFFIXES:
+        raise ValueError(f"figure file {out_path!r} must end in one of {SUFFIXES}")
+    folder = os.path.dirname(os.path.abspath(out_path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"output folder {folder!r} for figure file {out_path!r} does not exist")
+    return out_path, suffix
+
+
 def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) -> None:
     """Plot figure ``name`` from runs.nc and analysis.nc into ``out_path``.
 
@@ -49,13 +62,7 @@ def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) ->
     name = str(name)
     if name not in FIGURES:
         raise ValueError(f"unknown figure {name!r}; expected one of {', '.join(FIGURES)}")
-    out_path = os.fspath(out_path)
-    suffix = os.path.splitext(out_path)[1].lower()
-    if suffix not in SUFFIXES:
-        raise ValueError(f"figure file {out_path!r} must end in one of {SUFFIXES}")
-    folder = os.path.dirname(os.path.abspath(out_path))
-    if not os.path.isdir(folder):
-        raise ValueError(f"output folder {folder!r} for figure file {out_path!r} does not exist")
+    out_path, suffix = check_figure_path(out_path)
 
     wall0 = time.perf_counter()
     module = importlib.import_module(f"fibrenet.figures.fig{name}")

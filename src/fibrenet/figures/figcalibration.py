@@ -8,8 +8,6 @@ verdict rests on.  Drawn from the table of ``fibrenet findings``.
 
 from __future__ import annotations
 
-import os
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -20,7 +18,8 @@ import pandas as pd  # noqa: E402
 
 from ..analysis.findings import FINDINGS  # noqa: E402
 from ..io import atomic_path  # noqa: E402
-from ._style import DPI  # noqa: E402
+from . import _style as st  # noqa: E402
+from . import check_figure_path  # noqa: E402
 
 _COLOURS = {True: "#7fc97f", False: "#f0027f", None: "#cccccc"}
 
@@ -36,10 +35,7 @@ def _verdict(v):
 def plot_findings(table: pd.DataFrame, out) -> None:
     """Draw the findings table (``fibrenet.analysis.findings.findings_table``) into ``out``
     (.png or .pdf), atomically."""
-    out = os.fspath(out)
-    suffix = os.path.splitext(out)[1].lower()
-    if suffix not in (".png", ".pdf"):
-        raise ValueError(f"figure file {out!r} must end in .png or .pdf")
+    out, suffix = check_figure_path(out)
     keys = [f.key for f in FINDINGS]
     n_rows, n_cols = len(table), len(keys)
     fig, ax = plt.subplots(figsize=(1.25 * n_cols + 2.5, 0.45 * n_rows + 1.8))
@@ -67,7 +63,5 @@ def plot_findings(table: pd.DataFrame, out) -> None:
     ax.tick_params(length=0)
     for spine in ax.spines.values():
         spine.set_visible(False)
-    fig.tight_layout()
     with atomic_path(out, suffix=suffix) as tmp:
-        fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
+        st.save(fig, tmp)

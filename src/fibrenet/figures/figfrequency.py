@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from ..io import atomic_path
-from . import SUFFIXES
+from . import check_figure_path
 from . import _style as st
 
 log = logging.getLogger(__name__)
@@ -72,13 +72,7 @@ def make_frequency_figure(sweep_path, out_path) -> None:
         Unsupported suffix, missing output folder, or a dataset without the
         frequency and amplitude dimensions.
     """
-    out_path = os.fspath(out_path)
-    suffix = os.path.splitext(out_path)[1].lower()
-    if suffix not in SUFFIXES:
-        raise ValueError(f"figure file {out_path!r} must end in one of {SUFFIXES}")
-    folder = os.path.dirname(os.path.abspath(out_path))
-    if not os.path.isdir(folder):
-        raise ValueError(f"output folder {folder!r} for figure file {out_path!r} does not exist")
+    out_path, suffix = check_figure_path(out_path)
     with xr.open_dataset(sweep_path) as sweep:
         sweep.load()
     missing = [d for d in ("frequency", "amplitude") if d not in sweep.dims]
