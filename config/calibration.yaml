@@ -34,16 +34,18 @@ calibration:
   # sites act as one spring of m K_c, and the explicit links of the
   # construction need dt below about 4e-4 / m: the construction runs at
   # dt = 5e-5 at 5 ends per site and 2.5e-5 from 6 (at 1e-4, w = 0.0625 and
-  # the uncapped rule w = 0 stretch a link to box/2 by t = 0.1). The uncapped
-  # limit is left out: it needs dt <= 1e-5.
+  # the uncapped rule w = 0 stretch a link to box/2 by t = 0.1), and at
+  # dt = 1e-4 below 5. Every network states its dt, because config/config.yaml's
+  # construction dt is the chosen point's. The uncapped limit is left out: it
+  # needs dt <= 1e-5.
   networks:
-    w0.25_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.25}
-    w0.125_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.125}
+    w0.25_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.25, dt: 1.0e-04}
+    w0.125_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.125, dt: 1.0e-04}
     w0.1_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.1, dt: 5.0e-05}
     w0.0833_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.0833, dt: 2.5e-05}
     w0.0625_n9: {n_tangent: 9, site_model: site_capacity, binding_site_width: 0.0625, dt: 2.5e-05}
-    w0.25_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.25}
-    w0.125_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.125}
+    w0.25_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.25, dt: 1.0e-04}
+    w0.125_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.125, dt: 1.0e-04}
     w0.0833_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.0833, dt: 2.5e-05}
     w0.0625_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.0625, dt: 2.5e-05}
   points:

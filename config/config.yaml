@@ -17,11 +17,22 @@ network:
   builder: generate
   n_fibres: 300         # double network: labels 0 and 1, 150 each
   box: 1.5              # periodic cube side L_d
-  n_tangent: 12         # N, tangent Chebyshev points (positions N + 1)
-  # linker occupancy (fibrenet.networks.kinetics; docs/decisions.md D5): one link per site
-  # pair, at most 3 per site (one per site gives a floppy network at N_u = 3)
-  site_model: one_link_per_pair
-  max_links_per_site: 3
+  n_tangent: 9          # N, tangent Chebyshev points (positions N + 1), as the paper's Table 3
+  # Linker occupancy: Maxian's rule (site_capacity, docs/kinetics.md): every bound
+  # end, dangling ones included, counts against a site's capacity ceil(ds / w);
+  # N_u = 3 sites 0.5 apart and w = 0.0625 give 8 ends per site. Chosen by the
+  # calibration study (docs/calibration.md): the most paper findings of all
+  # widths and N. one_link_per_pair (max_links_per_site) is kept for comparison.
+  site_model: site_capacity
+  binding_site_width: 0.0625
+  window_rule: two_ell
+  # repeated links between two sites add up to one spring of m K_c, so the
+  # explicit links of the construction need dt = 2.5e-5 at 8 ends per site
+  # (at 1e-4 a link stretched to box/2 by t = 0.1)
+  dt: 2.5e-5
+  # construction: the first steady, percolating sample after t = 2, at the
+  # latest the paper's T_f = 7.5
+  t_max: 7.5
 
 # Bending stiffness EI per subnetwork label [label 0, label 1];
 # EI = 2 eps / chi (docs/model.md section 1): l_p 10 -> 6.557, 5 -> 3.279, 2 -> 1.311.
@@ -36,7 +47,11 @@ amplitudes: [0.05, 1.0]   # strain amplitude gamma_0
 directions: [x, y, z]     # flow direction
 
 shear:
-  cycles: 20
+  # 8 cycles, the last 5 analysed (`fibrenet analyse` default). The paper runs
+  # 20; on the chosen network every calibration run was periodic within 1% from
+  # its first cycle (transient 0 cycles, docs/calibration.md), and 8 cycles keep
+  # the 90-run matrix within about 1.5 h on 2 cores (docs/results.md).
+  cycles: 8
   # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
   # generated seed-1 network (5 cycles, docs/decisions.md D10): G'_1 within 4e-6 and
   # G''_1 within 0.3% (gamma_0 = 1; 0.04% at 0.05) of the converged value at
