@@ -50,15 +50,15 @@ calibration:
     w0.0625_n12: {n_tangent: 12, site_model: site_capacity, binding_site_width: 0.0625, dt: 2.5e-05}
   points:
     w0.25_n9_eps0: {network: w0.25_n9, shear: {sterics: false}}
-    w0.25_n9_eps10: {network: w0.25_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.25_n9_eps10: {network: w0.25_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5}}
     w0.125_n9_eps0: {network: w0.125_n9, shear: {sterics: false}}
-    w0.125_n9_eps10: {network: w0.125_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.125_n9_eps10: {network: w0.125_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5}}
     w0.1_n9_eps0: {network: w0.1_n9, shear: {sterics: false}}
-    w0.1_n9_eps10: {network: w0.1_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.1_n9_eps10: {network: w0.1_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5}}
     w0.0833_n9_eps0: {network: w0.0833_n9, shear: {sterics: false}}
-    w0.0833_n9_eps10: {network: w0.0833_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.0833_n9_eps10: {network: w0.0833_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5}}
     w0.0625_n9_eps0: {network: w0.0625_n9, shear: {sterics: false}}
-    w0.0625_n9_eps10: {network: w0.0625_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1}}
+    w0.0625_n9_eps10: {network: w0.0625_n9, shear: {sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5}}
     w0.25_n12_eps0: {network: w0.25_n12, shear: {sterics: false}}
     w0.125_n12_eps0: {network: w0.125_n12, shear: {sterics: false}}
     w0.0833_n12_eps0: {network: w0.0833_n12, shear: {sterics: false}}

@@ -75,7 +75,8 @@ shear:
   # (docs/performance.md), and at this dt the steric runs do not resolve G''_1
   # at 5% strain (1.6x the dt = 5e-4 value, docs/decisions.md D29), so the
   # reproduction as run is without them; to include them set
-  # sterics: true, steric_eps0: 10.0, relax_time: 0.1
+  # sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5 (the
+  # networks built without sterics need the ramp, docs/decisions.md D30)
   sterics: false
   steric_eps0: 10.0
   steric_scheme: implicit

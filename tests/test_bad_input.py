@@ -198,6 +198,8 @@ SHEAR_CASES = [
     ("steric_eps0_negative", ["--sterics", "--steric-eps0", "-1"], 2, "steric_eps0"),
     ("steric_delta_zero", ["--sterics", "--steric-delta", "0"], 2, "delta"),
     ("relax_negative", ["--relax-time", "-1"], 2, "relax_time"),
+    ("relax_ramp_above_one", ["--relax-ramp", "1.5"], 2, "relax_ramp"),
+    ("relax_ramp_nan", ["--relax-ramp", "nan"], 2, "relax_ramp"),
     ("delta_negative", ["--delta", "-0.1"], 2, "delta"),
     ("out_is_network", ["--out", "{d}/net.nc"], 2, "same file as the input network"),
     ("out_missing_folder", ["--out", "{d}/nope/run.nc"], 2, "folder .* does not exist"),

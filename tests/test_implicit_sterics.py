@@ -171,3 +171,47 @@ def test_bdf2_sterics_converge_for_both_linearisation_points(linearise):
     assert err[0] < 3e-4
     with pytest.raises(ValueError, match="linearise"):
         fibrenet.Sterics(1.0, linearise="midpoint")
+
+
+def test_set_steric_strength_is_a_simulation_built_at_that_strength():
+    """Changing eps0 between steps (the ramped relaxation) gives bitwise the step
+    of a simulation made with that eps0."""
+    def sim(eps0):
+        return fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=1e-3,
+                                   box=1.5, sterics=fibrenet.Sterics(eps0=eps0),
+                                   flow=fibrenet.NoFlow(), sample_interval=1e-3)
+    ramped, built = sim(10.0), sim(2.5)
+    ramped.set_steric_strength(2.5)
+    ramped.step()
+    built.step()
+    assert np.array_equal(ramped.positions, built.positions)
+    with pytest.raises(ValueError, match="no sterics"):
+        fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=1e-3,
+                            flow=fibrenet.NoFlow()).set_steric_strength(1.0)
+
+
+def test_ramped_relaxation_separates_crossing_fibres(tmp_path):
+    """relax_ramp: eps0 rises linearly over the first part of the zero-strain
+    relaxation (on the generated 8-ends-per-site network, full strength at the
+    first step moves a node 0.26 fibre lengths and the divergence guard stops
+    the run; ramped over half the relaxation it relaxes, docs/decisions.md).
+    Two fibres crossing 0.5 a apart at eps0 = 10 and dt = 2e-3, ramped over 25
+    of 50 steps, end at the edge of the steric range (3-4 a), and the run
+    records the ramp in its provenance."""
+    from fibrenet.networks.network import Network
+    from fibrenet.runs.shear import ShearConfig, run_shear
+    empty = np.zeros((0, 2), np.int64)
+    net = Network(positions=X_CROSS, groups=np.array([0, 1]), link_fibres=empty,
+                  link_sites=empty, link_shifts=np.zeros((0, 3), np.int64),
+                  rest_lengths=np.zeros(0), box=1.5, length=1.0, radius=A, n_tangent=8,
+                  n_uniform=3)
+    net.save(tmp_path / "cross.nc")
+    cfg = ShearConfig(bending_stiffness=[6.557, 6.557], amplitude=0.05, direction="x",
+                      cycles=0.01, dt=2e-3, link_scheme="implicit", time_scheme="bdf2",
+                      sterics=True, steric_eps0=10.0, relax_time=0.1, relax_ramp=0.5)
+    ds = run_shear(tmp_path / "cross.nc", tmp_path / "run.nc", cfg)
+    assert ds.attrs["relax_steps"] == 50
+    assert 3.0 < ds.attrs["min_steric_distance"] / A < 4.0
+    assert '"relax_ramp": 0.5' in ds.attrs["config"]
+    with pytest.raises(ValueError, match="relax_ramp"):
+        ShearConfig(bending_stiffness=[1.0], amplitude=0.05, relax_ramp=1.5).validate()

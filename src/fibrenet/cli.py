@@ -45,6 +45,7 @@ def _shear(args) -> int:
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
         steric_scheme=args.steric_scheme, relax_time=args.relax_time,
+        relax_ramp=args.relax_ramp,
         link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
@@ -289,6 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--relax-time", type=float, default=0.0,
                    help="time at zero strain before shearing, 1/f (relaxes construction "
                         "overlaps; 0: none)")
+    s.add_argument("--relax-ramp", type=float, default=0.0,
+                   help="fraction of the relaxation over which the steric strength rises "
+                        "linearly to eps0 (0: full strength from the first step)")
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],

@@ -134,7 +134,9 @@ def steric_args(sh=None):
     else:
         out = "--no-sterics"
     relax = sh.get("relax_time", 0.0)
-    return out + (f" --relax-time {relax}" if relax else "")
+    ramp = sh.get("relax_ramp", 0.0)
+    return (out + (f" --relax-time {relax}" if relax else "")
+            + (f" --relax-ramp {ramp}" if relax and ramp else ""))
 
 
 def shear_options(sh):

@@ -92,6 +92,7 @@ properties:
       steric_eps0: {type: number, minimum: 0, default: 1.0}
       steric_scheme: {type: string, enum: [implicit, explicit], default: implicit}
       relax_time: {type: number, minimum: 0, default: 0.0}
+      relax_ramp: {type: number, minimum: 0, maximum: 1, default: 0.0}
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}
@@ -186,6 +187,7 @@ properties:
                 sterics: {type: boolean}
                 steric_eps0: {type: number, minimum: 0}
                 relax_time: {type: number, minimum: 0}
+                relax_ramp: {type: number, minimum: 0, maximum: 1}
           required: [network]
     required: [seeds, directions, variants, amplitudes, cycles, networks, points]
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 import math
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -594,6 +594,16 @@ class Simulation:
         return np.linalg.norm(self.tau, axis=2) @ self.disc.w_tangent
 
     # ------------------------------------------------------------- stepping
+    def set_steric_strength(self, eps0: float) -> None:
+        """Set the steric strength eps0 for the following steps (the other
+        steric settings stay).  Used to ramp the sterics up from a network
+        built without them, whose fibres cross: at full strength the first
+        implicit step pushes crossing fibres apart by a large fraction of
+        their length."""
+        if self.sterics is None:
+            raise ValueError("set_steric_strength: this simulation has no sterics")
+        self.sterics = replace(self.sterics, eps0=float(eps0))
+
     def step(self) -> tuple[np.ndarray, np.ndarray]:
         """Advance one time step.
 

@@ -73,6 +73,13 @@ class ShearConfig:
         Time at zero strain (no flow, links and sterics as in the run) before
         the shear starts: with sterics it removes overlaps, not the prestress
         a frozen Brownian network carries (docs/decisions.md D19).  0: none.
+    relax_ramp : float
+        Fraction of the relaxation over which the steric strength rises
+        linearly from eps0 / n to eps0 (n the ramp's steps); full strength
+        after it.  0: full strength from the first step.  A network built
+        without sterics has crossing fibres, which full strength pushes
+        apart by a large fraction of their length in one step (the
+        divergence guard stops the run); the ramp moves them apart gradually.
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
@@ -106,6 +113,7 @@ class ShearConfig:
     steric_delta: float | None = None
     steric_scheme: str = "implicit"
     relax_time: float = 0.0
+    relax_ramp: float = 0.0
     link_scheme: str = "explicit"
     time_scheme: str = "backward_euler"
     theta: float = 0.5
@@ -149,6 +157,8 @@ class ShearConfig:
         if not (isinstance(self.relax_time, (int, float)) and math.isfinite(self.relax_time)
                 and self.relax_time >= 0):
             raise ValueError(f"relax_time must be >= 0, got {self.relax_time!r}")
+        if not (isinstance(self.relax_ramp, (int, float)) and 0 <= self.relax_ramp <= 1):
+            raise ValueError(f"relax_ramp must be in [0, 1], got {self.relax_ramp!r}")
         if self.steric_scheme not in ("explicit", "implicit"):
             raise ValueError(f"steric_scheme must be explicit or implicit, "
                              f"got {self.steric_scheme!r}")
@@ -395,7 +405,10 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             n_relax = int(round(cfg.relax_time / cfg.dt))
             f_ax = 0                                   # solver frame: flow x, gradient y
             sig = []
+            n_ramp = int(round(cfg.relax_ramp * n_relax)) if sterics is not None else 0
             for k in range(n_relax):
+                if k < n_ramp:
+                    relax.set_steric_strength(sterics.eps0 * (k + 1) / n_ramp)
                 if interrupt_requested():
                     raise Interrupted(interrupt_requested(),
                                       f"{signal_name(interrupt_requested())} during the "
