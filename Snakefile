@@ -40,6 +40,7 @@ rule all:
     input:
         f"{OUT}/metrics.csv",
         f"{OUT}/config.yaml",
+        f"{OUT}/matrix_findings.csv",
         expand(f"{OUT}/figures/fig{{name}}.{{ext}}", name=MATRIX_FIGURES, ext=["png", "pdf"]),
 
 

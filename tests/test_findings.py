@@ -148,8 +148,43 @@ def test_table_counts_and_cli(tmp_path):
     back = pd.read_csv(out, index_col="label")
     assert list(back.index) == ["good", "bad"] and back.loc["bad", "reproduced"] == 9
     assert png.stat().st_size > 1000
+    runs = tmp_path / "per_run.csv"
+    assert main(["findings", *map(str, paths), "--labels", "good", "bad", "--out", str(out),
+                 "--per-run", str(runs)]) == 0
+    per = pd.read_csv(runs)
+    assert set(per.label) == {"good", "bad"}
+    assert not per[(per.label == "bad") & (per.finding == "linear_at_5pc")].meets.any()
+    assert per[per.label == "good"].meets.all()
     # never over an input
     before = paths[0].read_bytes()
     assert main(["findings", str(paths[0]), "--out", str(paths[0])]) == 2
     assert paths[0].read_bytes() == before
     assert main(["findings", *map(str, paths), "--labels", "x", "--out", str(out)]) == 2
+
+
+def test_per_run_table_shows_which_runs_carry_a_finding():
+    """Every run of the paper-like analysis meets each per-run threshold; one run
+    moved just past a threshold is the one row that does not, and the summary
+    counts it (12 runs: 3 networks x 2 directions x 2 seeds; the superposition
+    per pair: 4)."""
+    table = findings.per_run(paper_like())
+    assert table.meets.all()
+    summary = findings.per_run_summary(table)
+    assert list(summary.index) == [
+        "linear_at_5pc", "mode1_at_5pc", "viscous_single_at_5pc", "nonlinear_at_100pc",
+        "modes_0_to_5_at_100pc", "double_peaks_at_100pc", "superposition_fails_at_5pc",
+        "superposition_holds_at_100pc", "long_transients"]
+    assert summary.loc["linear_at_5pc", "runs"] == 12
+    assert summary.loc["viscous_single_at_5pc", "runs"] == 4
+    assert summary.loc["superposition_fails_at_5pc", "runs"] == 4
+    ds = paper_like()
+    _set("I3_I1", (1, 0, 1, 0), 0.011)(ds)              # single l_p 2, 5%, direction y, seed 1
+    _set("transient_cycles", (2, 1, 0, 1), 2)(ds)       # double, 100%, direction x, seed 2
+    table = findings.per_run(ds)
+    bad = table[~table.meets]
+    assert sorted(map(tuple, bad[["finding", "variant", "direction", "seed"]].values)) == [
+        ("linear_at_5pc", "single_lp2", "y", 1), ("long_transients", "double_10_2", "x", 2)]
+    assert bad.set_index("finding").loc["linear_at_5pc", "value"] == 0.011
+    summary = findings.per_run_summary(table)
+    assert summary.loc["linear_at_5pc", "runs_meeting"] == 11
+    assert summary.loc["long_transients", "runs_meeting"] == 11

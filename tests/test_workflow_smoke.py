@@ -102,6 +102,11 @@ def test_smoke_workflow_produces_every_figure_and_dataset(smoke):
         for name in ("a_n", "b_n", "G1_storage", "G1_loss", "I3_I1", "N1"):
             assert not np.isnan(an[name].values).any(), name
     assert (out / "metrics.csv").exists() and (out / "config.yaml").exists()
+    findings = pd.read_csv(out / "matrix_findings.csv", index_col="label")
+    assert list(findings.index) == ["matrix"] and findings.loc["matrix", "evaluated"] >= 8
+    per_run = pd.read_csv(out / "matrix_findings_per_run.csv")
+    # 3 single and 2 double networks x 3 directions at 5% strain
+    assert (per_run.finding == "linear_at_5pc").sum() == 15
 
 
 def test_smoke_exercises_links_sterics_and_both_subnetworks(smoke):

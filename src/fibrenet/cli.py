@@ -117,6 +117,7 @@ def _analyse(args) -> int:
 
 
 def _findings(args) -> int:
+    import pandas as pd
     import xarray as xr
 
     from .analysis.findings import findings_table
@@ -131,6 +132,8 @@ def _findings(args) -> int:
     prepare_output(args.out, "out", inputs=inputs)
     for fig in args.figure or []:
         prepare_output(fig, "figure", inputs=inputs + [("out", args.out)])
+    if args.per_run:
+        prepare_output(args.per_run, "per-run", inputs=inputs + [("out", args.out)])
     analyses = {}
     for label, path in zip(labels, args.analyses):
         with xr.open_dataset(path) as ds:
@@ -139,6 +142,12 @@ def _findings(args) -> int:
     table.index.name = "label"
     with atomic_path(args.out) as tmp:
         table.to_csv(tmp)
+    if args.per_run:
+        from .analysis.findings import per_run
+
+        rows = [per_run(ds).assign(label=label) for label, ds in analyses.items()]
+        with atomic_path(args.per_run) as tmp:
+            pd.concat(rows, ignore_index=True).to_csv(tmp, index=False)
     if args.figure:
         from .figures.figcalibration import plot_findings
 
@@ -343,6 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "atomically)")
     fd.add_argument("--figure", nargs="+", default=None,
                     help="also draw the table as a figure (.png and/or .pdf)")
+    fd.add_argument("--per-run", default=None,
+                    help="also a CSV of each run's value and verdict for every finding "
+                         "with a per-run form (fibrenet.analysis.findings.per_run)")
     fd.set_defaults(func=_findings)
 
     fg = sub.add_parser("figure", help="draw one figure of the paper")

@@ -76,3 +76,26 @@ rule workflow_config:
             yaml.safe_dump(json.loads(params.config), fh, sort_keys=True)
         with open(log[0], "w") as fh:
             print(f"wrote {output[0]} ({len(json.loads(params.config))} top-level keys)", file=fh)
+
+
+# The paper's findings on the matrix (docs/results.md): one verdict per finding
+# over every run, and each run's value and verdict where a finding has a
+# per-run form.
+rule matrix_findings:
+    input:
+        analysis=f"{OUT}/analysis.nc",
+        code=source_files("analysis/findings.py"),
+    output:
+        table=f"{OUT}/matrix_findings.csv",
+        per_run=f"{OUT}/matrix_findings_per_run.csv",
+    log:
+        f"{LOGS}/matrix_findings.log",
+    benchmark:
+        f"{BENCH}/matrix_findings.tsv"
+    threads: threads_for("analyse")
+    resources:
+        runtime=resources_for("analyse", "runtime", 30),
+        mem_mb=resources_for("analyse", "mem_mb", 8000),
+    shell:
+        "fibrenet findings {input.analysis} --labels matrix --out {output.table} "
+        "--per-run {output.per_run} > {log} 2>&1"

@@ -18,13 +18,16 @@ direction.  The smallest amplitude is the paper's 5%, the largest its 100%.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 import xarray as xr
 
-__all__ = ["FINDINGS", "Finding", "evaluate", "findings_table"]
+log = logging.getLogger(__name__)
+
+__all__ = ["FINDINGS", "Finding", "evaluate", "findings_table", "per_run", "per_run_summary"]
 
 #: I3/I1 below this at the small amplitude: linear (ellipses)
 LINEAR_I3_I1 = 0.01
@@ -279,4 +282,91 @@ def findings_table(analyses: dict) -> pd.DataFrame:
             if name in ds:
                 row[name.removeprefix("network_")] = float(ds[name].mean())
         rows[label] = row
+        log.info("%s: %d of %d evaluable findings reproduced (%s)", label, row["reproduced"],
+                 row["evaluated"], ", ".join(f"{k} {'yes' if v else 'no'}"
+                                             for k, v in zip(ev.finding, ev.reproduced)
+                                             if v is not None))
     return pd.DataFrame.from_dict(rows, orient="index")
+
+
+def per_run(analysis: xr.Dataset) -> pd.DataFrame:
+    """The per-run part of each finding: for every run a criterion concerns,
+    the run's value and whether that run alone meets the threshold.
+
+    :func:`evaluate` gives one verdict per finding over all runs (every run,
+    or a median); this table shows how many runs carry it.  Findings that
+    compare groups of runs (the zero mode of doubles against singles, seed
+    against direction) have no per-run form and are left out; the
+    superposition findings appear per pair (direction, seed).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (finding, run): ``finding``, ``variant``, ``amplitude``,
+        ``direction``, ``seed``, ``value`` and ``meets`` (bool).
+    """
+    singles, doubles, pairs, stiffest = _classify(analysis)
+    runs = singles + doubles
+    amps = np.sort(analysis.amplitude.values.astype(float))
+    small, large = amps[0], amps[-1]
+    rows = []
+
+    def add(key, da, test):
+        da = da.transpose("variant", "direction", "seed") if "variant" in da.dims else da
+        for v in da.variant.values:
+            for d in da.direction.values:
+                for sd in da.seed.values:
+                    x = float(da.sel(variant=v, direction=d, seed=sd))
+                    if np.isfinite(x):
+                        rows.append({"finding": key, "variant": str(v),
+                                     "amplitude": float(da.amplitude), "direction": str(d),
+                                     "seed": int(sd), "value": x, "meets": bool(test(x))})
+
+    sub = analysis.sel(amplitude=small, variant=runs)
+    add("linear_at_5pc", sub["I3_I1"], lambda x: x < LINEAR_I3_I1)
+    higher = xr.concat([sub["magnitude"].sel(mode=n) for n in range(2, 6)], "n").max("n")
+    add("mode1_at_5pc", higher / sub["magnitude"].sel(mode=1), lambda x: x < MINOR_MODE)
+    if stiffest is not None and "loss_ratio" in analysis:
+        add("viscous_single_at_5pc",
+            analysis["loss_ratio"].sel(amplitude=small, variant=[stiffest]), lambda x: x > 1)
+    if len(amps) >= 2:
+        big = analysis.sel(amplitude=large, variant=runs)
+        add("nonlinear_at_100pc", big["I3_I1"], lambda x: x > NONLINEAR_I3_I1)
+        c1 = big["magnitude"].sel(mode=1)
+        ratios = [abs(0.5 * big["a_n"].sel(mode=0)) / c1] + [
+            big["magnitude"].sel(mode=n) / c1 for n in range(2, 6)]
+        add("modes_0_to_5_at_100pc", xr.concat(ratios, "n").min("n"),
+            lambda x: x >= CONSIDERABLE_MODE)
+        if "double_peak" in analysis:
+            dp = big["double_peak"].where(big["double_peak"] >= 0)
+            add("double_peaks_at_100pc", dp, lambda x: x == 1)
+        cycles = (float(np.nanmax(analysis["cycles"].values)) if "cycles" in analysis
+                  else np.nan)
+        if "transient_cycles" in analysis and not cycles < LONG_TRANSIENT + 1:
+            tc = big["transient_cycles"].where(big["transient_cycles"] >= 0)
+            add("long_transients", tc, lambda x: x >= LONG_TRANSIENT)
+    for d, h in pairs:
+        for amp, key, test in ((small, "superposition_fails_at_5pc",
+                                lambda x: x >= SUPERPOSITION_FAILS),
+                               (large, "superposition_holds_at_100pc",
+                                lambda x: x < SUPERPOSITION_FAILS)):
+            if len(amps) < 2 and amp == large:
+                continue
+            cd, ch = _first_harmonic(analysis, d, amp), _first_harmonic(analysis, h, amp)
+            err = (abs(cd - ch) / abs(ch)).drop_vars("variant", errors="ignore")
+            add(key, err.expand_dims(variant=[d]), test)
+    out = pd.DataFrame(rows, columns=["finding", "variant", "amplitude", "direction", "seed",
+                                      "value", "meets"])
+    for key, g in out.groupby("finding", sort=False):
+        log.info("%s: %d of %d runs meet the threshold", key, int(g.meets.sum()), len(g))
+    return out
+
+
+def per_run_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """:func:`per_run` counted: per finding the runs that meet its threshold,
+    of how many, and the smallest, median and largest value."""
+    g = table.groupby("finding", sort=False)
+    out = pd.DataFrame({"runs_meeting": g["meets"].sum().astype(int), "runs": g.size(),
+                        "min": g["value"].min(), "median": g["value"].median(),
+                        "max": g["value"].max()})
+    return out.reindex([f.key for f in FINDINGS if f.key in out.index])
