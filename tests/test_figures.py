@@ -7,6 +7,9 @@ import xarray as xr
 from fibrenet.figures import FIGURES, make_figure
 
 VARIANTS = ["single_lp10", "single_lp5", "single_lp2", "double_10_2", "double_10_5"]
+EI = {"single_lp10": [6.557, 6.557], "single_lp5": [3.279, 3.279], "single_lp2": [1.311, 1.311],
+      "double_10_2": [6.557, 1.311], "double_10_5": [6.557, 3.279],
+      "hypothesised_10_2": [6.557, 1.311], "hypothesised_10_5": [6.557, 3.279]}
 MECHANISMS = ["constraint", "bending", "crosslink", "steric"]
 FRAME = ["f", "g", "v"]
 METRICS = ["G1_storage", "G1_loss", "G_M", "G_L", "eta_M", "eta_L", "S", "T", "I3_I1",
@@ -41,6 +44,7 @@ def synthetic_runs(variants=VARIANTS, amplitudes=(0.05, 1.0), directions=("x", "
             "stress": (dims, stress.values),
             "network_positions": (("seed", "fibre", "node", "xyz"), positions),
             "network_groups": (("seed", "fibre"), groups),
+            "ei": (("variant", "group"), np.array([EI[v] for v in variants])),
         },
         coords={
             "variant": list(variants), "amplitude": amplitudes,
@@ -70,6 +74,9 @@ def synthetic_analysis(runs, rng=None):
     data = {"a_n": (run_dims + ("mode",), a), "b_n": (run_dims + ("mode",), b),
             "magnitude": (run_dims + ("mode",), np.hypot(a, b))}
     data.update({m: (run_dims, rng.uniform(0.1, 2.0, run_shape)) for m in METRICS})
+    data["ei"] = (("variant", "group"), np.array([EI[v] for v in variants]))
+    data["kind"] = (("variant",), np.array(["hypothesised" if v.startswith("hyp") else "run"
+                                            for v in variants], dtype=object))
     return xr.Dataset(data, coords=coords)
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .design import superpositions
 from .rheology import (analyse_run, hypothesised_double, normal_stress_harmonics,
                        signature_metrics, subnetwork_signatures)
 from ..networks.connectivity import connectivity
@@ -30,13 +31,10 @@ from ..runs.shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
 from ..units import scaled, to_cf, unit_label
 from .variance import variance_decomposition
 
-__all__ = ["collect_runs", "analyse_collection", "metrics_table", "HYPOTHESISED", "RUN_FIELDS"]
+__all__ = ["collect_runs", "analyse_collection", "metrics_table", "RUN_FIELDS"]
 
 log = logging.getLogger(__name__)
 
-#: the paper's superpositions: name -> (single variant a, single variant b)
-HYPOTHESISED = {"hypothesised_10_2": ("single_lp10", "single_lp2"),
-                "hypothesised_10_5": ("single_lp10", "single_lp5")}
 FRAME = ["f", "g", "v"]
 RUN_DIMS = ("variant", "amplitude", "direction", "seed")
 
@@ -286,16 +284,18 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
             info[name] = info[name].astype(object)
     by_group = runs.stress.sel(i="f", j="g", drop=True).sum("mechanism", skipna=False)
     extra_s, extra_t, extra_i, extra_g = [], [], [], []
-    for name, (a, b) in HYPOTHESISED.items():
-        if a in runs.variant.values and b in runs.variant.values:
-            extra_s.append(hypothesised_double(shear.sel(variant=a), shear.sel(variant=b))
-                           .expand_dims(variant=[name]))
-            extra_t.append(hypothesised_double(total.sel(variant=a), total.sel(variant=b))
-                           .expand_dims(variant=[name]))
-            extra_i.append(_hypothesised_description(info, a, b).expand_dims(variant=[name]))
-            extra_g.append(hypothesised_double(by_group.sel(variant=a),
-                                               by_group.sel(variant=b))
-                           .expand_dims(variant=[name]))
+    # the superpositions, from the EI of each variant (analysis.design)
+    hyp = ({sp.name: sp.parts for sp in superpositions(runs.variant.values, runs.ei.values)}
+           if "ei" in runs else {})
+    for name, (a, b) in hyp.items():
+        extra_s.append(hypothesised_double(shear.sel(variant=a), shear.sel(variant=b))
+                       .expand_dims(variant=[name]))
+        extra_t.append(hypothesised_double(total.sel(variant=a), total.sel(variant=b))
+                       .expand_dims(variant=[name]))
+        extra_i.append(_hypothesised_description(info, a, b).expand_dims(variant=[name]))
+        extra_g.append(hypothesised_double(by_group.sel(variant=a),
+                                           by_group.sel(variant=b))
+                       .expand_dims(variant=[name]))
     if extra_s:
         shear = xr.concat([shear] + extra_s, dim="variant")
         total = xr.concat([total] + extra_t, dim="variant")
@@ -330,8 +330,7 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     prestress = runs["shear_stress_rest"] if "shear_stress_rest" in runs else None
     if prestress is not None:
         extra = [hypothesised_double(prestress.sel(variant=a), prestress.sel(variant=b))
-                 .expand_dims(variant=[name]) for name, (a, b) in HYPOTHESISED.items()
-                 if a in runs.variant.values and b in runs.variant.values]
+                 .expand_dims(variant=[name]) for name, (a, b) in hyp.items()]
         prestress = xr.concat([prestress] + extra, dim="variant") if extra else prestress
         out["prestress"] = prestress.reindex_like(out["G1_storage"]).assign_attrs(
             long_name="prestress: shear stress of the resting network at the start of the "

@@ -25,6 +25,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .design import single_and_double
+
 log = logging.getLogger(__name__)
 
 __all__ = ["FINDINGS", "Finding", "evaluate", "findings_table", "per_run", "per_run_summary"]
@@ -102,26 +104,21 @@ FINDINGS = (
 
 
 def _classify(analysis: xr.Dataset):
-    """Names of the single, double and hypothesised variants, and the pairs
-    (double, hypothesised) of equal EI per subnetwork."""
+    """Names of the single, double and hypothesised variants, the pairs
+    (double, hypothesised) of equal EI per subnetwork, and the stiffest
+    single network (`fibrenet.analysis.design`)."""
     kind = (analysis["kind"].values.astype(str) if "kind" in analysis
             else np.full(analysis.sizes["variant"], "run"))
-    ei = analysis["ei"].transpose("variant", ...).values if "ei" in analysis else None
-    singles, doubles, hyps = [], [], []
-    for i, v in enumerate(analysis.variant.values):
-        if kind[i] == "hypothesised":
-            hyps.append(str(v))
-        elif ei is None or np.allclose(ei[i], ei[i].flat[0]):
-            singles.append(str(v))
-        else:
-            doubles.append(str(v))
-    index = {str(v): i for i, v in enumerate(analysis.variant.values)}
-    pairs = [(d, h) for d in doubles for h in hyps
-             if ei is not None and np.allclose(ei[index[d]], ei[index[h]])]
-    stiffest = None
-    if singles:
-        stiffest = (max(singles, key=lambda v: float(np.max(ei[index[v]])))
-                    if ei is not None else singles[0])
+    names = [str(v) for v in analysis.variant.values]
+    hyps = [v for v, k in zip(names, kind) if k == "hypothesised"]
+    measured = [i for i, k in enumerate(kind) if k != "hypothesised"]
+    if "ei" not in analysis:
+        return [names[i] for i in measured], [], [], (names[measured[0]] if measured else None)
+    ei = analysis["ei"].transpose("variant", ...).values
+    singles, doubles = single_and_double([names[i] for i in measured], ei[measured])
+    index = {v: i for i, v in enumerate(names)}
+    pairs = [(d, h) for d in doubles for h in hyps if np.allclose(ei[index[d]], ei[index[h]])]
+    stiffest = max(singles, key=lambda v: float(np.max(ei[index[v]]))) if singles else None
     return singles, doubles, pairs, stiffest
 
 

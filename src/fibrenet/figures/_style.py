@@ -14,9 +14,9 @@ import numpy as np
 import xarray as xr
 
 from ..analysis import rheology
+from ..analysis.design import hypothesised_name, single_and_double, superpositions  # noqa: F401 (figure modules use hypothesised_name)
 
 DPI = 150
-SMALL, LARGE = 0.05, 1.0  # the paper's two strain amplitudes
 
 STRAIN_LABEL = r"$\gamma/\gamma_0$"
 STRESS_LABEL = r"$\sigma_{fg}/\gamma_0$ [$\mu f$]"
@@ -32,26 +32,62 @@ MECHANISM_COLOURS = {"constraint": "C0", "bending": "C1", "crosslink": "C2", "st
 GROUP_COLOURS = ("C0", "C3")
 TOTAL_COLOUR = "k"
 
-DOUBLES = ("double_10_2", "double_10_5")
-
 
 # --------------------------------------------------------------------------
 # labels
 # --------------------------------------------------------------------------
 
 
-def double_parts(variant: str) -> tuple[str, str]:
-    """Single variants superposed by a double / hypothesised variant:
-    ``double_10_2`` -> ``("single_lp10", "single_lp2")``."""
-    m = re.fullmatch(r"(?:double|hypothesised)_(\w+?)_(\w+)", variant)
-    if m is None:
-        raise ValueError(f"{variant!r} is not a double or hypothesised variant")
-    return f"single_lp{m.group(1)}", f"single_lp{m.group(2)}"
+# --------------------------------------------------------------------------
+# the design, from the data (fibrenet.analysis.design)
+# --------------------------------------------------------------------------
 
 
-def hypothesised_name(variant: str) -> str:
-    """``double_10_2`` -> ``hypothesised_10_2``."""
-    return variant.replace("double_", "hypothesised_", 1)
+def _measured(ds) -> tuple[list[str], np.ndarray]:
+    """Names and EI rows of the variants that were run (not hypothesised)."""
+    if ds is None or "ei" not in ds or "variant" not in ds.coords:
+        return [], np.zeros((0, 0))
+    names = [str(v) for v in ds.variant.values]
+    kind = ds["kind"].values.astype(str) if "kind" in ds else np.full(len(names), "run")
+    keep = [i for i, k in enumerate(kind) if k != "hypothesised"]
+    return [names[i] for i in keep], ds["ei"].transpose("variant", ...).values[keep]
+
+
+def doubles(ds) -> list[str]:
+    """The double networks of ``ds`` (several EI values), in its order."""
+    return single_and_double(*_measured(ds))[1]
+
+
+def stiffest_single(ds) -> str | None:
+    """The single network of the largest EI (the paper's l_p = 10)."""
+    names, ei = _measured(ds)
+    singles = single_and_double(names, ei)[0]
+    if not singles:
+        return None
+    return max(singles, key=lambda v: float(ei[names.index(v)].max()))
+
+
+def double_parts(ds, double: str) -> tuple[str, str] | None:
+    """The two single networks superposed by the hypothesised network of
+    ``double`` (subnetwork 0's first), or None."""
+    found = [sp.parts for sp in superpositions(*_measured(ds)) if sp.double == str(double)]
+    return found[0] if found else None
+
+
+def small_amplitude(ds) -> float:
+    """The smallest strain amplitude of ``ds`` (the paper's 5%)."""
+    return float(np.min(ds.amplitude.values))
+
+
+def large_amplitude(ds) -> float:
+    """The largest strain amplitude of ``ds`` (the paper's 100%)."""
+    return float(np.max(ds.amplitude.values))
+
+
+def paper_amplitudes(ds) -> tuple[float, ...]:
+    """The smallest and the largest amplitude (one if they are equal)."""
+    small, large = small_amplitude(ds), large_amplitude(ds)
+    return (small,) if small == large else (small, large)
 
 
 def variant_label(variant: str) -> str:
@@ -68,13 +104,13 @@ def variant_label(variant: str) -> str:
     return variant
 
 
-def group_label(variant: str, group: int) -> str:
-    """Subnetwork label; group 0 carries the first l_p of a double variant."""
-    try:
-        lp = double_parts(variant)[int(group)].removeprefix("single_lp")
-    except (ValueError, IndexError):
+def group_label(ds, variant: str, group: int) -> str:
+    """Subnetwork label: the single network whose EI subnetwork ``group`` of
+    the double network ``variant`` has."""
+    parts = double_parts(ds, variant)
+    if parts is None or int(group) > 1:
         return f"subnetwork {int(group)}"
-    return rf"subnetwork {int(group)} ($\ell_p = {lp}$)"
+    return f"subnetwork {int(group)} ({variant_label(parts[int(group)])})"
 
 
 def amplitude_label(amplitude: float) -> str:
@@ -160,7 +196,10 @@ def stress_fg(runs, variant, amplitude, direction, seed, keep: str):
 
 def hypothesised_stress(runs, double, amplitude, direction, seed):
     """(sigma_a + sigma_b)/2 of the two single networks behind ``double``."""
-    parts = [shear_stress(runs, v, amplitude, direction, seed) for v in double_parts(double)]
+    names = double_parts(runs, double)
+    if names is None:
+        return None
+    parts = [shear_stress(runs, v, amplitude, direction, seed) for v in names]
     if any(p is None for p in parts):
         return None
     return rheology.hypothesised_double(*parts)

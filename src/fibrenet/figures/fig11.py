@@ -3,16 +3,17 @@ networks (one row each), all seeds, flow x, 100% strain."""
 
 from . import _style as st
 
-DIRECTION, AMPLITUDE = "x", st.LARGE
+DIRECTION = "x"
 
 
 def plot(runs, analysis, out: str) -> None:
     seeds = st.present(analysis, "seed")
+    amplitude = st.large_amplitude(analysis)
     rows = [(st.variant_label(double),
              [(f"seed {seed}", st.seed_colour(k),
-               dict(variant=double, amplitude=AMPLITUDE, direction=DIRECTION, seed=seed))
+               dict(variant=double, amplitude=amplitude, direction=DIRECTION, seed=seed))
               for k, seed in enumerate(seeds)])
-            for double in st.DOUBLES]
+            for double in st.doubles(analysis)]
     st.mode_figure(analysis, rows, out,
                    f"double networks, {st.direction_label(DIRECTION)}, "
-                   f"{st.amplitude_label(AMPLITUDE)}")
+                   f"{st.amplitude_label(amplitude)}")

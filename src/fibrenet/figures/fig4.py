@@ -3,19 +3,16 @@ seed 1, flow in x, y and z, at 5% and 100% strain."""
 
 from . import _style as st
 
-VARIANT = "single_lp10"
-
-
 def plot(runs, analysis, out: str) -> None:
     seed = st.main_seed(runs)
-    amplitudes = (st.SMALL, st.LARGE)
+    variant, amplitudes = st.stiffest_single(runs), st.paper_amplitudes(runs)
     fig, axes = st.subplots(1, len(amplitudes))
     for ax, amp in zip(axes[0], amplitudes):
         for direction in st.present(runs, "direction", ("x", "y", "z")):
-            series = st.shear_stress(runs, VARIANT, amp, direction, seed)
+            series = st.shear_stress(runs, variant, amp, direction, seed)
             st.plot_loop(ax, runs, series, amp, color=st.DIRECTION_COLOURS[direction],
                          label=st.direction_label(direction))
         st.lissajous_axes(ax, st.amplitude_label(amp))
         st.legend(ax)
-    fig.suptitle(f"{st.variant_label(VARIANT)}, seed {seed}")
+    fig.suptitle(f"{st.variant_label(variant)}, seed {seed}")
     st.save(fig, out)

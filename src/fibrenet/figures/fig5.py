@@ -9,10 +9,11 @@ DIRECTION = "x"
 
 def plot(runs, analysis, out: str) -> None:
     seed = st.main_seed(runs)
-    amplitudes = (st.SMALL, st.LARGE)
-    fig, axes = st.subplots(len(st.DOUBLES), len(amplitudes))
-    for row, double in zip(axes, st.DOUBLES):
-        colour = st.VARIANT_COLOURS[double]
+    amplitudes = st.paper_amplitudes(runs)
+    doubles = st.doubles(runs) or ["double"]   # no double network: empty panels
+    fig, axes = st.subplots(max(len(doubles), 1), len(amplitudes))
+    for row, double in zip(axes, doubles):
+        colour = st.VARIANT_COLOURS.get(double)
         hyp = st.hypothesised_name(double)
         for ax, amp in zip(row, amplitudes):
             real = st.shear_stress(runs, double, amp, DIRECTION, seed)

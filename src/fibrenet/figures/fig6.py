@@ -6,8 +6,8 @@ from . import _style as st
 
 
 def plot(runs, analysis, out: str) -> None:
-    amp = st.LARGE
-    doubles = st.present(runs, "variant", st.DOUBLES) or list(st.DOUBLES[:1])
+    amp = st.large_amplitude(runs)
+    doubles = st.doubles(runs) or ["double"]   # no double network: empty panels
     seeds = st.present(runs, "seed") or [1]
     directions = st.present(runs, "direction", ("x", "y", "z")) or ["x"]
     rows = [(d, s) for d in doubles for s in seeds]
@@ -21,7 +21,7 @@ def plot(runs, analysis, out: str) -> None:
                 for g in groups["group"].values:
                     st.plot_loop(ax, runs, st.select(groups, group=g), amp,
                                  color=st.GROUP_COLOURS[int(g) % 2],
-                                 label=st.group_label(double, g))
+                                 label=st.group_label(runs, double, g))
             total = st.shear_stress(runs, double, amp, direction, seed)
             st.plot_loop(ax, runs, total, amp, color=st.TOTAL_COLOUR, lw=1.2, label="total")
             st.lissajous_axes(ax, f"{st.variant_label(double)}, seed {seed}, "

@@ -3,13 +3,14 @@ l_p = 10 network, all seeds, flow x, 5% strain."""
 
 from . import _style as st
 
-VARIANT, DIRECTION, AMPLITUDE = "single_lp10", "x", st.SMALL
+DIRECTION = "x"
 
 
 def plot(runs, analysis, out: str) -> None:
+    variant, amplitude = st.stiffest_single(analysis), st.small_amplitude(analysis)
     curves = [(f"seed {seed}", st.seed_colour(k),
-               dict(variant=VARIANT, amplitude=AMPLITUDE, direction=DIRECTION, seed=seed))
+               dict(variant=variant, amplitude=amplitude, direction=DIRECTION, seed=seed))
               for k, seed in enumerate(st.present(analysis, "seed"))]
     st.mode_figure(analysis, [("", curves)], out,
-                   f"{st.variant_label(VARIANT)}, {st.direction_label(DIRECTION)}, "
-                   f"{st.amplitude_label(AMPLITUDE)}")
+                   f"{st.variant_label(variant)}, {st.direction_label(DIRECTION)}, "
+                   f"{st.amplitude_label(amplitude)}")

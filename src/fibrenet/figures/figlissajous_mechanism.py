@@ -5,21 +5,22 @@ subnetworks) and the total."""
 
 from . import _style as st
 
-VARIANT, DIRECTION = "single_lp10", "x"
+DIRECTION = "x"
 
 
 def plot(runs, analysis, out: str) -> None:
-    seed, amp = st.main_seed(runs), st.LARGE
+    seed, amp = st.main_seed(runs), st.large_amplitude(runs)
+    variant = st.stiffest_single(runs)
     fig, axes = st.subplots(1, 1, panel=(5.6, 4.2))
     ax = axes[0, 0]
-    parts = st.stress_fg(runs, VARIANT, amp, DIRECTION, seed, keep="mechanism")
+    parts = st.stress_fg(runs, variant, amp, DIRECTION, seed, keep="mechanism")
     if parts is not None:
         for mech in parts["mechanism"].values:
             st.plot_loop(ax, runs, st.select(parts, mechanism=mech), amp,
                          color=st.MECHANISM_COLOURS.get(str(mech)), label=str(mech))
-    total = st.shear_stress(runs, VARIANT, amp, DIRECTION, seed)
+    total = st.shear_stress(runs, variant, amp, DIRECTION, seed)
     st.plot_loop(ax, runs, total, amp, color=st.TOTAL_COLOUR, lw=1.5, label="total")
-    st.lissajous_axes(ax, f"{st.variant_label(VARIANT)}, seed {seed}, "
+    st.lissajous_axes(ax, f"{st.variant_label(variant)}, seed {seed}, "
                       f"{st.direction_label(DIRECTION)}, {st.amplitude_label(amp)}")
     st.legend(ax)
     st.save(fig, out)
