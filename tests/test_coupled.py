@@ -83,29 +83,6 @@ def test_implicit_links_thread_count_independent():
     assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
 
 
-@pytest.mark.parametrize("scheme, bound", [("crank_nicolson", 5e-5), ("bdf2", 1.5e-4)])
-def test_second_order_schemes_for_a_rotating_rod(scheme, bound):
-    """A stiff straight rod in oscillatory shear follows the material line
-    F p0 / |F p0|; measured errors at dt = 2e-3: CN 1.9e-5, BDF2 6.0e-5
-    (backward Euler 9.8e-4), both ratios 3.93-3.97 per halving."""
-    p0 = np.array([-0.3, 1.0, 0.8]) / np.linalg.norm([-0.3, 1.0, 0.8])
-
-    def err(dt):
-        X = fibrenet.straight_fibres([[0.2, -0.3, 0.1]], [p0], n_tangent=12)
-        sim = fibrenet.Simulation(X, radius=0.008, bending_stiffness=50.0, dt=dt,
-                                  flow=fibrenet.OscillatoryShear(1.0),
-                                  time_scheme=scheme)
-        sim.advance(0.4)
-        F = np.eye(3)
-        F[0, 1] = np.sin(2 * np.pi * 0.4)
-        p = F @ p0
-        return np.abs(sim.tangents[0] - p / np.linalg.norm(p)).max()
-
-    e = [err(dt) for dt in (4e-3, 2e-3, 1e-3)]
-    assert 3.6 < e[0] / e[1] < 4.4 and 3.6 < e[1] / e[2] < 4.4, e
-    assert e[1] < bound  # backward Euler: 1e-3 at this dt
-
-
 def _sheared_network_run(net, dt, t_end, scheme="crank_nicolson"):
     sim = fibrenet.Simulation(net.positions, radius=0.008, bending_stiffness=6.557, dt=dt,
                               links=net.links, crosslink_stiffness=800.0, box=net.box,

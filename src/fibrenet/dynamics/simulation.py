@@ -36,14 +36,13 @@ from ..core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)
+from ..core.schemes import SCHEMES, TIME_SCHEMES, TimeScheme
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 
 __all__ = ["straight_fibres", "Simulation", "Mobility", "FibreBlowUp", "tangents_from_positions"]
 
 log = logging.getLogger(__name__)
 
-#: time schemes of `Simulation` (see its docstring)
-TIME_SCHEMES = ("backward_euler", "crank_nicolson", "bdf2")
 #: default `Simulation` ``coarse_refresh`` (PCG iterations)
 COARSE_REFRESH = 0
 
@@ -339,7 +338,7 @@ class Simulation:
                  links=None, crosslink_stiffness: float = 0.0, box: float | None = None,
                  link_scheme: str = "explicit", solver_rtol: float | None = None,
                  solver_max_iter: int = 1000, n_uniform: int = 3,
-                 time_scheme: str = "backward_euler", theta: float = 0.5,
+                 time_scheme: TimeScheme = "backward_euler", theta: float = 0.5,
                  implicit_tension: bool = True, sterics: Sterics | None = None,
                  max_step_displacement: float = 0.25,
                  preconditioner: str = "block_jacobi", coarse_modes: int = 6,
@@ -671,7 +670,6 @@ class Simulation:
         # after 2000 steps of 1e-3, not 1.9999999999998905)
         t1 = self._time0 + (self.step_count + 1) * self.dt
         g0 = self.flow.strain(t0)
-        rate = (self.flow.strain(t1) - g0) / self.dt
         # Each scheme is one constrained solve "from a base state (tau_b, xmp_b)
         # over an implicit step h": bending (and implicit links) at X_b + h U,
         # new state = tau_b rotated and xmp_b moved by h alpha; mobility, K and
@@ -681,34 +679,23 @@ class Simulation:
         # X^n + theta dt U, rotation over dt.  BDF2: base (4 X^n - X^{n-1})/3,
         # assembly 2 X^n - X^{n-1} at t_{n+1}, h = 2 dt/3.  Schemes with history
         # take their first step as backward Euler (Crank-Nicolson: with the
-        # midpoint at X^n).
-        theta = 1.0           # bending at X_b + theta h U
-        h = self.dt
-        t_a = t0              # assembly time
-        t_t = t1              # time of the implicit (target) link force
+        # midpoint at X^n).  The registry `fibrenet.core.schemes` says which.
+        have_history = self._tau_prev is not None
+        scheme = SCHEMES[self.time_scheme]
+        plan = scheme.plan(self.dt, self.theta, t0, t1, have_history)
+        theta, h = plan.theta, plan.h     # bending at X_b + theta h U
+        t_a, t_t = plan.t_assembly, plan.t_target   # assembly, implicit link force
         tau_a, xmp_a = self.tau, self.xmp
         tau_b, xmp_b = self.tau, self.xmp
-        have_history = self._tau_prev is not None
-        if self.time_scheme == "crank_nicolson":
-            theta = self.theta
-            t_a = t_t = t0 + theta * self.dt
-            if have_history:
-                tau_a, xmp_a = self._tau_a, self._xmp_a
-                combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev,
-                               1.0 + theta, -theta, 1.0, tau_a, xmp_a)
-        elif self.time_scheme == "bdf2" and have_history:
-            h = 2.0 * self.dt / 3.0
-            t_a = t1
+        if plan.assembly is not None:
             tau_a, xmp_a = self._tau_a, self._xmp_a
-            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, 2.0, -1.0, 1.0,
+            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, *plan.assembly,
                            tau_a, xmp_a)
+        if plan.base is not None:
             tau_b, xmp_b = self._tau_base, self._xmp_base
-            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, 4.0, -1.0, 3.0,
+            combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, *plan.base,
                            tau_b, xmp_b)
-            # BDF2 difference of the strain: a material line sheared affinely
-            # stays exactly affine, as with the mean rate of backward Euler
-            g_m1 = self.flow.strain(t0 - self.dt)
-            rate = (3.0 * self.flow.strain(t1) - 4.0 * g0 + g_m1) / (2.0 * self.dt)
+        rate = scheme.rate(self.flow.strain, t0, t1, self.dt, have_history)
         g_a = self.flow.strain(t_a)
         n_other = len(self.mechanisms) - 2
         other = np.zeros((self.n_groups, n_other, 3, 3))
@@ -792,7 +779,7 @@ class Simulation:
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         self._check_divergence(t0, g0, self.flow.strain(t1), self._fibre_stress, other)
-        if self.time_scheme != "backward_euler":
+        if SCHEMES[self.time_scheme].history:
             if self._tau_prev is None:
                 self._tau_prev, self._xmp_prev = self.tau.copy(), self.xmp.copy()
             else:
@@ -929,7 +916,7 @@ class Simulation:
         reported: the midpoint (dt/2) for backward Euler and the theta-method
         (their shear rate is the step's mean rate), the end of the step (dt)
         for BDF2 (its forces and rate are those of t_{n+1})."""
-        return self.dt if self.time_scheme == "bdf2" else 0.5 * self.dt
+        return SCHEMES[self.time_scheme].stress_offset * self.dt
 
     def get_state(self) -> dict:
         """Everything the next step depends on, as arrays (for checkpoints):

@@ -32,7 +32,8 @@ from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, sig
 from ..io import atomic_savez, atomic_write_dataset, prepare_output
 from ..networks.network import Network
 from ..provenance import code_version, provenance
-from ..dynamics.simulation import TIME_SCHEMES, FibreBlowUp, Mobility, Simulation, Sterics
+from ..core.schemes import TIME_SCHEMES, TimeScheme
+from ..dynamics.simulation import FibreBlowUp, Mobility, Simulation, Sterics
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
 
@@ -115,7 +116,7 @@ class ShearConfig:
     relax_time: float = 0.0
     relax_ramp: float = 0.0
     link_scheme: str = "explicit"
-    time_scheme: str = "backward_euler"
+    time_scheme: TimeScheme = "backward_euler"
     theta: float = 0.5
     implicit_tension: bool = True
     solver_rtol: float | None = None
