@@ -101,7 +101,7 @@ def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
     c = connectivity(net.link_fibres, net.n_fibres, net.groups)
     assert float(an.network_links_per_fibre.sel(seed=7)) == c["links_per_fibre"]
     assert float(an.network_coordination.sel(seed=7)) == c["coordination"]
-    from fibrenet.analysis.rheology import normal_stress_harmonics
+    from fibrenet.analysis.signatures import normal_stress_harmonics
     runs = collect_runs(paths)
     one = runs.stress.sel(variant="double_10_2", amplitude=1.0, direction="z", seed=7)
     h1, _ = normal_stress_harmonics(None, one.sum(("group", "mechanism")), n_cycles=1)

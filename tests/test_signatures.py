@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fibrenet.analysis.rheology import (cycle_moduli, initial_stress, lissajous_extrema,
+from fibrenet.analysis.signatures import (cycle_moduli, initial_stress, lissajous_extrema,
                                signature_metrics, transient_cycles)
 
 M = 100
@@ -132,7 +132,8 @@ def test_signature_metrics_dataset():
 
 
 def test_normal_stress_harmonics_recover_mean_and_second_harmonic():
-    from fibrenet.analysis.rheology import normal_stress_differences, normal_stress_harmonics
+    from fibrenet.analysis.rheology import normal_stress_differences
+    from fibrenet.analysis.signatures import normal_stress_harmonics
 
     t = times(6)
     p = W * t

@@ -55,7 +55,9 @@ def smoke(tmp_path_factory):
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, d / name)
     for name in ["figures"]:
         shutil.copytree(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
-    for name in ["analysis/collect.py", "analysis/rheology.py", "units.py"]:
+    for name in ["analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
+                 "analysis/design.py",
+                 "analysis/variance.py", "analysis/findings.py", "units.py"]:
         (d / "src" / "fibrenet" / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
     _adopt_fresh_smoke_results(d)

@@ -110,7 +110,9 @@ rule calibration_collect:
 rule calibration_analyse:
     input:
         runs=f"{CAL_OUT}/{{point}}/runs.nc",
-        code=source_files("analysis/collect.py", "analysis/rheology.py", "units.py"),
+        code=source_files("analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
+                              "analysis/design.py",
+                              "analysis/variance.py", "units.py"),
     output:
         analysis=f"{CAL_OUT}/{{point}}/analysis.nc",
         csv=f"{CAL_OUT}/{{point}}/metrics.csv",
@@ -133,7 +135,8 @@ rule calibration_analyse:
 rule calibration_findings:
     input:
         analyses=expand(f"{CAL_OUT}/{{point}}/analysis.nc", point=CAL_POINTS),
-        code=source_files("analysis/findings.py", "figures/figcalibration.py"),
+        code=source_files("analysis/findings.py", "analysis/design.py",
+                          "figures/figcalibration.py"),
     output:
         table=f"{CAL_OUT}/findings.csv",
         png=f"{OUT}/figures/figcalibration.png",

@@ -37,7 +37,9 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
         input:
             runs=f"{_prefix}runs.nc",
             # the analysis code: editing it reruns the analysis (and the figures)
-            code=source_files("analysis/collect.py", "analysis/rheology.py", "units.py"),
+            code=source_files("analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
+                              "analysis/design.py",
+                              "analysis/variance.py", "units.py"),
         output:
             analysis=f"{_prefix}analysis.nc",
             csv=f"{_prefix}metrics.csv",
@@ -84,7 +86,7 @@ rule workflow_config:
 rule matrix_findings:
     input:
         analysis=f"{OUT}/analysis.nc",
-        code=source_files("analysis/findings.py"),
+        code=source_files("analysis/findings.py", "analysis/design.py"),
     output:
         table=f"{OUT}/matrix_findings.csv",
         per_run=f"{OUT}/matrix_findings_per_run.csv",

@@ -1,11 +1,14 @@
-"""Analysis of shear runs: rheology of a stress series, collection, variance, findings, frequency.
+"""Analysis of shear runs: rheology of a stress series, the paper's signatures,
+collection, the design, variance, findings, frequency.
 
-The rheology functions (``fibrenet.analysis.rheology``) are re-exported here,
+The rheology and signature functions (``fibrenet.analysis.rheology``,
+``fibrenet.analysis.signatures``) are re-exported here,
 so ``from fibrenet.analysis import fourier_coefficients`` works; the other
 modules are imported by name (``fibrenet.analysis.collect`` ...).
 """
 
-from . import rheology
+from . import rheology, signatures
 from .rheology import *  # noqa: F401,F403
+from .signatures import *  # noqa: F401,F403
 
-__all__ = list(rheology.__all__)
+__all__ = list(rheology.__all__) + list(signatures.__all__)

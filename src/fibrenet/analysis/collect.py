@@ -23,8 +23,8 @@ import pandas as pd
 import xarray as xr
 
 from .design import superpositions
-from .rheology import (analyse_run, hypothesised_double, normal_stress_harmonics,
-                       signature_metrics, subnetwork_signatures)
+from .rheology import analyse_run, hypothesised_double
+from .signatures import normal_stress_harmonics, signature_metrics, subnetwork_signatures
 from ..networks.connectivity import connectivity
 from ..provenance import provenance
 from ..runs.shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
