@@ -172,7 +172,7 @@ def test_link_table_across_boundary():
     assert fibres.tolist() == [[0, 1]] and sites.tolist() == [[0, 0]]
     assert shifts.dtype == np.int64 and shifts.tolist() == [[-1, 0, 0]]
     assert rest.tolist() == [ELL]
-    X = kin._sites
+    X = kin.site_positions
     vec = X[0] - X[1] - BOX * shifts[0]
     assert np.linalg.norm(vec) == pytest.approx(r, rel=1e-12)
 

@@ -314,6 +314,14 @@ class LinkerKinetics:
     # -- state -------------------------------------------------------------
 
     @property
+    def site_positions(self) -> np.ndarray:
+        """Binding-site positions ``(n_sites, 3)`` as last set (construction,
+        `update_sites` or `move_sites`), read only."""
+        v = self._sites.view()
+        v.flags.writeable = False
+        return v
+
+    @property
     def site_state(self) -> np.ndarray:
         """State per site (``EMPTY`` 0, ``SINGLE`` 1, ``DOUBLE`` 2), read only."""
         v = self._state.view()
