@@ -146,6 +146,8 @@ def test_fibrenet_commands_run(tmp_path):
         words = shlex.split(line)
         if words[1] == "shear":
             words += ["--stop-after-steps", "2"]
+        if words[1] == "bench":          # the command as written, on one small case
+            words += ["--n-tangent", "8", "--fibres", "30", "--threads", "1", "--steps", "2"]
         res = subprocess.run(words, cwd=tmp_path, env=_env(), capture_output=True, text=True,
                              timeout=600)
         assert res.returncode == 0, f"{readme}: {line}\n{res.stderr[-3000:]}"
