@@ -240,8 +240,9 @@ def evaluate(analysis: xr.Dataset) -> pd.DataFrame:
         g = analysis["G1_storage"].sel(variant=stiffest, amplitude=large)
         v_seed = float(g.var("seed", ddof=1).mean("direction"))
         v_dir = float(g.var("direction", ddof=1).mean("seed"))
-        res["seed_over_direction"] = (bool(v_seed > v_dir),
-                                      f"seeds {v_seed:.4g}, directions {v_dir:.4g}")
+        res["seed_over_direction"] = (
+            bool(v_seed > v_dir) if np.isfinite(v_seed) and np.isfinite(v_dir) else None,
+            f"seeds {v_seed:.4g}, directions {v_dir:.4g}")
     else:
         res["seed_over_direction"] = (None, "needs 2 or more seeds and directions")
     rows = [{"finding": f.key, "reproduced": res[f.key][0], "value": res[f.key][1],
