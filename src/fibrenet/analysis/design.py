@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Superposition", "hypothesised_name", "single_and_double", "superpositions"]
+__all__ = ["Superposition", "hypothesised_name", "measured_variants", "single_and_double",
+           "superpositions"]
 
 
 @dataclass(frozen=True)
@@ -79,3 +80,15 @@ def superpositions(variants, ei) -> list[Superposition]:
         if a is not None and b is not None:
             out.append(Superposition(hypothesised_name(d), d, (a, b)))
     return out
+
+
+def measured_variants(ds) -> tuple[list[str], np.ndarray]:
+    """Names and EI rows (variants x subnetworks) of the variants of a runs or
+    analysis dataset that were run, i.e. not ``kind`` "hypothesised"; empty
+    if the dataset has no ``ei``."""
+    if ds is None or "ei" not in ds or "variant" not in ds.coords:
+        return [], np.zeros((0, 0))
+    names = [str(v) for v in ds.variant.values]
+    kind = ds["kind"].values.astype(str) if "kind" in ds else np.full(len(names), "run")
+    keep = [i for i, k in enumerate(kind) if k != "hypothesised"]
+    return [names[i] for i in keep], ds["ei"].transpose("variant", ...).values[keep]

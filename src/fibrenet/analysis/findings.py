@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .design import single_and_double
+from .design import measured_variants, single_and_double
 
 log = logging.getLogger(__name__)
 
@@ -107,15 +107,15 @@ def _classify(analysis: xr.Dataset):
     """Names of the single, double and hypothesised variants, the pairs
     (double, hypothesised) of equal EI per subnetwork, and the stiffest
     single network (`fibrenet.analysis.design`)."""
-    kind = (analysis["kind"].values.astype(str) if "kind" in analysis
-            else np.full(analysis.sizes["variant"], "run"))
     names = [str(v) for v in analysis.variant.values]
+    kind = (analysis["kind"].values.astype(str) if "kind" in analysis
+            else np.full(len(names), "run"))
     hyps = [v for v, k in zip(names, kind) if k == "hypothesised"]
-    measured = [i for i, k in enumerate(kind) if k != "hypothesised"]
     if "ei" not in analysis:
-        return [names[i] for i in measured], [], [], (names[measured[0]] if measured else None)
+        measured = [v for v, k in zip(names, kind) if k != "hypothesised"]
+        return measured, [], [], (measured[0] if measured else None)
+    singles, doubles = single_and_double(*measured_variants(analysis))
     ei = analysis["ei"].transpose("variant", ...).values
-    singles, doubles = single_and_double([names[i] for i in measured], ei[measured])
     index = {v: i for i, v in enumerate(names)}
     pairs = [(d, h) for d in doubles for h in hyps if np.allclose(ei[index[d]], ei[index[h]])]
     stiffest = max(singles, key=lambda v: float(np.max(ei[index[v]]))) if singles else None

@@ -14,7 +14,9 @@ import numpy as np
 import xarray as xr
 
 from ..analysis import rheology
-from ..analysis.design import hypothesised_name, single_and_double, superpositions  # noqa: F401 (figure modules use hypothesised_name)
+# hypothesised_name: for the figure modules (st.hypothesised_name)
+from ..analysis.design import (hypothesised_name, measured_variants,  # noqa: F401
+                               single_and_double, superpositions)
 
 DPI = 150
 
@@ -43,24 +45,14 @@ TOTAL_COLOUR = "k"
 # --------------------------------------------------------------------------
 
 
-def _measured(ds) -> tuple[list[str], np.ndarray]:
-    """Names and EI rows of the variants that were run (not hypothesised)."""
-    if ds is None or "ei" not in ds or "variant" not in ds.coords:
-        return [], np.zeros((0, 0))
-    names = [str(v) for v in ds.variant.values]
-    kind = ds["kind"].values.astype(str) if "kind" in ds else np.full(len(names), "run")
-    keep = [i for i, k in enumerate(kind) if k != "hypothesised"]
-    return [names[i] for i in keep], ds["ei"].transpose("variant", ...).values[keep]
-
-
 def doubles(ds) -> list[str]:
     """The double networks of ``ds`` (several EI values), in its order."""
-    return single_and_double(*_measured(ds))[1]
+    return single_and_double(*measured_variants(ds))[1]
 
 
 def stiffest_single(ds) -> str | None:
     """The single network of the largest EI (the paper's l_p = 10)."""
-    names, ei = _measured(ds)
+    names, ei = measured_variants(ds)
     singles = single_and_double(names, ei)[0]
     if not singles:
         return None
@@ -70,7 +62,7 @@ def stiffest_single(ds) -> str | None:
 def double_parts(ds, double: str) -> tuple[str, str] | None:
     """The two single networks superposed by the hypothesised network of
     ``double`` (subnetwork 0's first), or None."""
-    found = [sp.parts for sp in superpositions(*_measured(ds)) if sp.double == str(double)]
+    found = [sp.parts for sp in superpositions(*measured_variants(ds)) if sp.double == str(double)]
     return found[0] if found else None
 
 
