@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from fibrenet.dynamics.brownian import (discrete_wlc_reference, equilibrium_fibres,
-                               wlc_mean_square_end_to_end)
+from fibrenet.dynamics.brownian import equilibrium_fibres
+from fibrenet.dynamics.wlc import discrete_wlc_reference, wlc_mean_square_end_to_end
 
 
 def main() -> None:

@@ -28,7 +28,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 import fibrenet
-import fibrenet.dynamics.simulation as simulation
+import fibrenet.dynamics.coupled_solve as coupled_solve
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
 from fibrenet.core.coupled import PRECONDITIONER_MODES, _apply_preconditioner, _coupled_matvec, pcg
 from fibrenet.networks.network import Network
@@ -67,11 +67,11 @@ def capture(args):
         cap["args"] = [x.copy() if isinstance(x, np.ndarray) else x for x in a]
         return pcg(*a)
 
-    simulation.pcg = spy
+    coupled_solve.pcg = spy
     try:
         sim.step()
     finally:
-        simulation.pcg = pcg
+        coupled_solve.pcg = pcg
     keys = ("A", "fib", "hess", "J", "es", "ends", "rhs", "dt", "P")
     d = dict(zip(keys, cap["args"][:9]))
     d.update(x=cap["args"][12], rtol=cap["args"][13], V=sim._V.copy(),

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from fibrenet.core.links import link_forces
-from fibrenet.core.steric_pairs import StericPairList
+from fibrenet.core.sterics import StericPairList
 from fibrenet.core.sterics import steric_forces
 from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.networks.network import random_network

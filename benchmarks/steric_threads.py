@@ -18,7 +18,7 @@ import time
 import numba
 import numpy as np
 
-from fibrenet.core.steric_pairs import StericPairList
+from fibrenet.core.sterics import StericPairList
 from fibrenet.core.sterics import steric_forces
 from fibrenet.networks.network import Network
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from conftest import curved_positions
-from fibrenet.dynamics.brownian import (BrownianFibres, discrete_wlc_reference, equilibrium_fibres,
-                               wlc_mean_square_end_to_end)
+from fibrenet.dynamics.brownian import BrownianFibres, equilibrium_fibres
+from fibrenet.dynamics.wlc import discrete_wlc_reference, wlc_mean_square_end_to_end
 from fibrenet.dynamics.simulation import Mobility, Simulation, straight_fibres
 
 LOCAL = Mobility(finite_part=False)

@@ -5,7 +5,7 @@ import pytest
 
 import fibrenet
 import fibrenet.core.timestep
-import fibrenet.dynamics.simulation as simulation
+import fibrenet.dynamics.coupled_solve as coupled_solve
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
 from fibrenet.core.coupled import PRECONDITIONER_MODES, _coupled_matvec, pcg
 from fibrenet.networks.network import random_network
@@ -35,12 +35,12 @@ def system():
         cap["args"] = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
         return pcg(*args)
 
-    real = simulation.pcg
-    simulation.pcg = spy
+    real = coupled_solve.pcg
+    coupled_solve.pcg = spy
     try:
         sim.step()
     finally:
-        simulation.pcg = real
+        coupled_solve.pcg = real
     assert sim.last_contact_count > 5
     Am, fib, hess, J, es, ends, rhs, dt = cap["args"][:8]
     nf, na = rhs.shape

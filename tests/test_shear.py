@@ -168,9 +168,9 @@ def test_interrupted_run_resumes_to_the_same_dataset(tmp_path, links, scheme):
 def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     """With sterics the resumed run builds a new steric pair list at another
     step than the uninterrupted one kept; its canonical order makes that
-    invisible (`core.steric_pairs`).  The steric stress must be non-zero and
+    invisible (`core.sterics.pairs`).  The steric stress must be non-zero and
     the list must have been reused, so both paths are exercised."""
-    from fibrenet.core import steric_pairs
+    from fibrenet.core.sterics import pairs as steric_pairs
 
     made = []
     init = steric_pairs.StericPairList.__init__

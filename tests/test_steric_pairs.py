@@ -5,7 +5,7 @@ import pytest
 
 import fibrenet
 from fibrenet.core.chebyshev import discretisation
-from fibrenet.core.steric_pairs import StericPairList
+from fibrenet.core.sterics import StericPairList
 from fibrenet.core.sterics import steric_forces
 from fibrenet.networks.network import random_network
 

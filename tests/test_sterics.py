@@ -308,7 +308,7 @@ def test_parallel_pair_sum_does_not_depend_on_the_thread_count():
     without a kept pair list."""
     import numba
 
-    from fibrenet.core.steric_pairs import StericPairList
+    from fibrenet.core.sterics import StericPairList
 
     X = random_fibres(120, 11, bend=0.1)
     a = 0.008

@@ -38,6 +38,8 @@ __all__ = [
     "to_lab",
     "wrap_deforming",
     "minimum_image",
+    "cell_list",
+    "neighbour_cell",
 ]
 
 
@@ -335,3 +337,70 @@ def minimum_image(dr, box: float, strain: float):
     if single:
         return out[0], images[0]
     return out, images
+
+
+# ---------------------------------------------------------------------------
+# cell list in deforming coordinates (steric pair search, Ewald near field)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def cell_list(Y, box, strain, r_cut, max_cells):
+    """Cell list of points Y in wrapped deforming coordinates (see the
+    `fibrenet.core.sterics` module docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
+    n_pts = Y.shape[0]
+    g = strain
+    # wrapped deforming coordinates W and the image M removed by wrapping:
+    # Y'_P = W_P + L M_P.  Points of one fibre can wrap differently (fibres
+    # are unwrapped and stick out of the box), so "same fibre" only means
+    # "self-interaction" when the *total* image between the unwrapped
+    # points is zero, not the image between the wrapped cells.
+    W = np.empty((n_pts, 3))
+    M = np.empty((n_pts, 3), dtype=np.int64)
+    wrap_deforming_into(Y, box, g, W, M)
+
+    # cell counts: widest grid whose cells are still >= the required width
+    nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))
+    nc1 = max(1, int(math.floor(box / r_cut)))
+    nc2 = nc1
+    # a sparse system (tiny cut-off, big box) could ask for far more cells
+    # than memory allows; coarser cells stay correct (only wider than
+    # needed), so the count is capped at max_cells
+    limit = max(max_cells, 1)
+    while nc0 * nc1 * nc2 > limit:
+        f = (nc0 * nc1 * nc2 / limit) ** (1.0 / 3.0) * 1.01
+        nc0 = max(1, int(nc0 / f))
+        nc1 = max(1, int(nc1 / f))
+        nc2 = max(1, int(nc2 / f))
+    h0 = box / nc0
+    h1 = box / nc1
+    h2 = box / nc2
+    n_cells = nc0 * nc1 * nc2
+    cell_of = np.empty(n_pts, dtype=np.int64)
+    counts = np.zeros(n_cells + 1, dtype=np.int64)
+    for P in range(n_pts):
+        c0 = min(int(W[P, 0] / h0), nc0 - 1)
+        c1 = min(int(W[P, 1] / h1), nc1 - 1)
+        c2 = min(int(W[P, 2] / h2), nc2 - 1)
+        c = (c0 * nc1 + c1) * nc2 + c2
+        cell_of[P] = c
+        counts[c + 1] += 1
+    start = np.cumsum(counts)
+    # stable counting sort: points of a cell in increasing index order
+    order = np.empty(n_pts, dtype=np.int64)
+    fill = start[:-1].copy()
+    for P in range(n_pts):
+        c = cell_of[P]
+        order[fill[c]] = P
+        fill[c] += 1
+
+    return W, M, nc0, nc1, nc2, cell_of, start, order
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def neighbour_cell(t, n):
+    """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
+    if t < 0:
+        return t + n, -1
+    if t >= n:
+        return t - n, 1
+    return t, 0

@@ -1,12 +1,18 @@
-"""Typed options of a `Simulation`: the mobility, the sterics, and the error a
-failing step raises."""
+"""Typed options of a `Simulation`: the mobility, the sterics, the error a
+failing step raises, and the checks of the other arguments (each raises
+ValueError naming the argument)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-__all__ = ["FibreBlowUp", "Mobility", "Sterics"]
+import numpy as np
+
+from ..core.schemes import TIME_SCHEMES
+
+__all__ = ["FibreBlowUp", "Mobility", "Sterics", "check_positions", "check_positive",
+           "per_fibre_stiffness", "check_groups", "check_time_scheme", "steps_per_sample"]
 
 
 class FibreBlowUp(FloatingPointError):
@@ -77,7 +83,7 @@ class Sterics:
         "current" is first order in the steric force's Hessian error.
     skin : float
         Reach of the steric pair list beyond the cut-off, in units of delta
-        (`core.steric_pairs.StericPairList`): the pair search runs again only
+        (`core.sterics.pairs.StericPairList`): the pair search runs again only
         when some point may have closed that gap since the last one (and
         searches go without skin for a while when a list with one was not
         reused: large, fast strains).  The forces do not depend on it
@@ -106,3 +112,80 @@ class Sterics:
             raise ValueError(f"sterics.contact_bin must be >= 1, got {self.contact_bin!r}")
         if not (math.isfinite(self.skin) and self.skin >= 0):
             raise ValueError(f"sterics.skin must be finite and >= 0, got {self.skin!r}")
+
+
+# ------------------------------------------------------------ argument checks
+def check_positions(positions) -> np.ndarray:
+    """Fibre node positions as a float array (n_fibres >= 1, N + 1 >= 5, 3), finite."""
+    X = np.asarray(positions, dtype=float)
+    if X.ndim != 3 or X.shape[2] != 3:
+        raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
+    if X.shape[0] < 1:
+        raise ValueError("positions must hold at least one fibre")
+    n_tangent = X.shape[1] - 1
+    if n_tangent < 4:
+        raise ValueError(f"positions: N = {n_tangent} tangent points; need N >= 4 "
+                         f"(N + 1 >= 5 nodes per fibre)")
+    if not np.all(np.isfinite(X)):
+        f = int(np.argwhere(~np.isfinite(X))[0, 0])
+        raise ValueError(f"positions: fibre {f} has non-finite coordinates")
+    return X
+
+
+def check_positive(name: str, value) -> None:
+    """``value`` must be a real (not bool), finite and > 0."""
+    if not (np.isscalar(value) and not isinstance(value, (bool, np.bool_, str))
+            and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+
+def per_fibre_stiffness(bending_stiffness, n_fibres: int) -> np.ndarray:
+    """A scalar or one value per fibre, as (n_fibres,) floats, finite and >= 0."""
+    ei = np.asarray(bending_stiffness, dtype=float)
+    if ei.ndim == 0:
+        ei = np.full(n_fibres, float(ei))
+    if ei.shape != (n_fibres,):
+        raise ValueError(f"bending_stiffness must be a scalar or shape ({n_fibres},), "
+                         f"got {ei.shape}")
+    if not np.all(np.isfinite(ei)) or np.any(ei < 0):
+        raise ValueError("bending_stiffness must be finite and >= 0")
+    return ei
+
+
+def check_groups(groups, n_fibres: int) -> np.ndarray:
+    """Subnetwork labels (n_fibres,) as int64, all >= 0 (None: one group)."""
+    if groups is None:
+        return np.zeros(n_fibres, dtype=np.int64)
+    groups = np.asarray(groups)
+    if groups.shape != (n_fibres,) or not np.issubdtype(groups.dtype, np.integer) \
+            or groups.min() < 0:
+        raise ValueError(f"groups must be non-negative integers of shape ({n_fibres},)")
+    return groups.astype(np.int64)
+
+
+def check_time_scheme(time_scheme, theta) -> None:
+    """A registered scheme name (`fibrenet.core.schemes`) and theta in [0.5, 1)."""
+    if time_scheme not in TIME_SCHEMES:
+        raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
+                         f"got {time_scheme!r}")
+    if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating)) \
+            or not 0.5 <= theta < 1.0:
+        raise ValueError(f"theta must be in [0.5, 1), got {theta!r}")
+
+
+def steps_per_sample(sample_interval, dt: float, period: float | None) -> int:
+    """Steps between stress samples.  ``sample_interval`` must be a whole
+    multiple of ``dt``; None gives 100 samples per period when dt divides
+    it, else one sample per step."""
+    if sample_interval is None:
+        sample_interval = dt
+        if period:
+            r = period / 100.0 / dt
+            if round(r) >= 1 and abs(r - round(r)) < 1e-9 * r:
+                sample_interval = period / 100.0
+    ratio = sample_interval / dt
+    if not (sample_interval > 0 and abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio)
+            and round(ratio) >= 1):
+        raise ValueError(f"sample_interval ({sample_interval!r}) must be a positive "
+                         f"multiple of dt ({dt!r})")
+    return int(round(ratio))

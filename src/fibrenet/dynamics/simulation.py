@@ -16,19 +16,15 @@ from dataclasses import replace
 from typing import Callable
 
 import numpy as np
-import scipy.sparse as sp
 import xarray as xr
 
 from .. import __version__
 from ..core.chebyshev import discretisation
 from ..core.mobility import local_drag_coefficient
-from ..core.chebyshev import interpolation_matrix
-from ..core.steric_pairs import StericPairList
+from ..core.sterics import StericPairList
 from ..core.sterics import steric_forces
-from ..core.coarse import CoarseFactor, coarse_operator, rigid_modes
-from ..core.coupled import (PRECONDITIONER_MODES, build_preconditioner, implicit_link_correction,
-                           implicit_pair_correction, point_jacobians, scatter_pair_forces,
-                           link_ends_by_fibre, pcg, site_jacobians)
+from ..core.coupled import (implicit_link_correction, implicit_pair_correction, point_jacobians,
+                           scatter_pair_forces, link_ends_by_fibre, site_jacobians)
 from ..core.links import (link_forces_into, link_hessian_blocks_into, link_stress_by_group_into,
                          link_vectors_into, linearised_link_forces_into, as_links,
                          validate_link_arrays)
@@ -36,18 +32,18 @@ from ..core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)
-from ..core.schemes import SCHEMES, TIME_SCHEMES, TimeScheme
+from ..core.schemes import SCHEMES, TimeScheme
+from .contacts import linearise_contacts
+from .coupled_solve import COARSE_REFRESH, CoupledSolver, default_rtol
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 from .geometry import straight_fibres, tangents_from_positions
-from .options import FibreBlowUp, Mobility, Sterics
+from .options import (FibreBlowUp, Mobility, Sterics, check_groups, check_positions,
+                      check_positive, check_time_scheme, per_fibre_stiffness, steps_per_sample)
 
 __all__ = ["straight_fibres", "Simulation", "Mobility", "Sterics", "FibreBlowUp",
            "tangents_from_positions"]
 
 log = logging.getLogger(__name__)
-
-#: default `Simulation` ``coarse_refresh`` (PCG iterations)
-COARSE_REFRESH = 0
 
 FIBRE_MECHANISMS = ("constraint", "bending")
 
@@ -193,66 +189,24 @@ class Simulation:
                  max_step_displacement: float = 0.25,
                  preconditioner: str = "block_jacobi", coarse_modes: int = 6,
                  coarse_refresh: int = COARSE_REFRESH):
-        X = np.asarray(positions, dtype=float)
-        if X.ndim != 3 or X.shape[2] != 3:
-            raise ValueError(f"positions must have shape (n_fibres, N + 1, 3), got {X.shape}")
-        if X.shape[0] < 1:
-            raise ValueError("positions must hold at least one fibre")
+        X = check_positions(positions)
         n_tangent = X.shape[1] - 1
-        if n_tangent < 4:
-            raise ValueError(f"positions: N = {n_tangent} tangent points; need N >= 4 "
-                             f"(N + 1 >= 5 nodes per fibre)")
-        if not np.all(np.isfinite(X)):
-            f = int(np.argwhere(~np.isfinite(X))[0, 0])
-            raise ValueError(f"positions: fibre {f} has non-finite coordinates")
         if volume is None:  # the periodic cell (box is validated below)
             ok = isinstance(box, (int, float, np.integer, np.floating)) and box > 0
             volume = float(box) ** 3 if ok and math.isfinite(box) else 1.0
-        for name, value in (("radius", radius), ("dt", dt), ("length", length), ("volume", volume)):
-            if not (np.isscalar(value) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-        if not (isinstance(max_step_displacement, (int, float, np.floating))
-                and not isinstance(max_step_displacement, bool)
-                and math.isfinite(max_step_displacement) and max_step_displacement > 0):
-            raise ValueError(f"max_step_displacement must be a positive finite number, "
-                             f"got {max_step_displacement!r}")
+        for name, value in (("radius", radius), ("dt", dt), ("length", length), ("volume", volume),
+                            ("max_step_displacement", max_step_displacement)):
+            check_positive(name, value)
         self.max_step_displacement = float(max_step_displacement)
         if radius >= 0.5 * length:
             raise ValueError(f"radius must be much smaller than the length, got {radius!r}")
-        ei = np.asarray(bending_stiffness, dtype=float)
-        if ei.ndim == 0:
-            ei = np.full(X.shape[0], float(ei))
-        if ei.shape != (X.shape[0],):
-            raise ValueError(f"bending_stiffness must be a scalar or shape ({X.shape[0]},), "
-                             f"got {ei.shape}")
-        if not np.all(np.isfinite(ei)) or np.any(ei < 0):
-            raise ValueError("bending_stiffness must be finite and >= 0")
-        if preconditioner not in PRECONDITIONER_MODES:
-            raise ValueError(f"preconditioner must be one of {sorted(PRECONDITIONER_MODES)}, "
-                             f"got {preconditioner!r}")
-        if coarse_modes not in (3, 6):
-            raise ValueError(f"coarse_modes must be 3 or 6, got {coarse_modes!r}")
-        if int(coarse_refresh) != coarse_refresh or coarse_refresh < 0:
-            raise ValueError(f"coarse_refresh must be an integer >= 0, got {coarse_refresh!r}")
-        self.preconditioner = preconditioner
-        self.coarse_modes = int(coarse_modes)
-        self.coarse_refresh = int(coarse_refresh)
-        #: the kept coarse operator (CSC) and its factor, iterations of the
-        #: last two-level solve, and how often the operator was factorised
-        self._coarse = None
-        self._coarse_its = 0
-        self.coarse_factorisations = 0
+        ei = per_fibre_stiffness(bending_stiffness, X.shape[0])
         if flow is None:
             flow = NoFlow()
         if not isinstance(flow, (NoFlow, SteadyShear, OscillatoryShear)):
             raise ValueError(f"flow must be NoFlow, SteadyShear or OscillatoryShear, got {flow!r}")
         mobility = Mobility() if mobility is None else mobility
-        if groups is None:
-            groups = np.zeros(X.shape[0], dtype=np.int64)
-        groups = np.asarray(groups)
-        if groups.shape != (X.shape[0],) or not np.issubdtype(groups.dtype, np.integer) \
-                or groups.min() < 0:
-            raise ValueError(f"groups must be non-negative integers of shape ({X.shape[0]},)")
+        groups = check_groups(groups, X.shape[0])
 
         self.disc = discretisation(n_tangent, n_uniform, float(length))
         self.tau, self.xmp = tangents_from_positions(X, self.disc)
@@ -265,12 +219,7 @@ class Simulation:
         self.groups = groups.astype(np.int64)
         self.n_groups = int(self.groups.max()) + 1
         self.external_force = external_force
-        if time_scheme not in TIME_SCHEMES:
-            raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
-                             f"got {time_scheme!r}")
-        if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating)) \
-                or not 0.5 <= theta < 1.0:
-            raise ValueError(f"theta must be in [0.5, 1), got {theta!r}")
+        check_time_scheme(time_scheme, theta)
         self.time_scheme = time_scheme
         self.theta = float(theta)
         self.implicit_tension = bool(implicit_tension)
@@ -279,8 +228,11 @@ class Simulation:
         self._fused_step = True
         self._tau_prev = None
         self._xmp_prev = None
-        self._setup_links(links, crosslink_stiffness, box, link_scheme, solver_rtol,
-                          solver_max_iter, X.shape[0], n_tangent)
+        #: the coupled solve of implicit links and contacts, and its kept state
+        self.solver = CoupledSolver(default_rtol(self.dt) if solver_rtol is None else solver_rtol,
+                                    solver_max_iter, preconditioner, coarse_modes,
+                                    coarse_refresh)
+        self._setup_links(links, crosslink_stiffness, box, link_scheme, X.shape[0], n_tangent)
         if sterics is not None:
             if not isinstance(sterics, Sterics):
                 raise ValueError(f"sterics must be a fibrenet.Sterics, got {type(sterics)!r}")
@@ -303,19 +255,7 @@ class Simulation:
         self.time = float(time)
         self._time0 = float(time)
         self.step_count = 0
-        if sample_interval is None:
-            # 100 samples per period when dt divides it, else every step
-            sample_interval = self.dt
-            if flow.period:
-                r = flow.period / 100.0 / self.dt
-                if round(r) >= 1 and abs(r - round(r)) < 1e-9 * r:
-                    sample_interval = flow.period / 100.0
-        ratio = sample_interval / self.dt
-        if not (sample_interval > 0 and abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio)
-                and round(ratio) >= 1):
-            raise ValueError(f"sample_interval ({sample_interval!r}) must be a positive "
-                             f"multiple of dt ({self.dt!r})")
-        self.sample_every = int(round(ratio))
+        self.sample_every = steps_per_sample(sample_interval, self.dt, flow.period)
         self._build_operators()
         n = self.tau.shape[0]
         self._tau_new = np.empty_like(self.tau)
@@ -347,31 +287,20 @@ class Simulation:
         self._V = np.zeros((n, na, 3))
         implicit_sterics = sterics is not None and sterics.scheme == "implicit"
         if (self._n_links and self.link_scheme == "implicit") or implicit_sterics:
-            self._P = np.zeros((n, na, na))
             nl = self._n_links if self.link_scheme == "implicit" else 0
             self._hess = np.zeros((nl, 3, 3))
             self._J = np.zeros((nl, 2, 3, na))
             self._end_start, self._ends = link_ends_by_fibre(
                 self.links.fibres if nl else np.zeros((0, 2), dtype=np.int64), n)
             self._RuChi = np.ascontiguousarray(self.disc.R_uniform @ self.disc.chi)
-        self.solver_iterations = 0
-        self.solver_solves = 0
         #: optional nodal velocities (nf, N+1, 3) added to the background flow
         #: for the next step (a hook for Brownian displacements); None = none
         self.extra_velocity = None
 
-    def _setup_links(self, links, stiffness, box, scheme, rtol, max_iter, n_fibres, n_tangent):
+    def _setup_links(self, links, stiffness, box, scheme, n_fibres, n_tangent):
         if scheme not in ("explicit", "implicit"):
             raise ValueError(f"link_scheme must be 'explicit' or 'implicit', got {scheme!r}")
         self.link_scheme = scheme
-        self.solver_max_iter = int(max_iter)
-        if rtol is None:
-            # measured (docs/decisions.md D11): at dt = 2e-3, rtol 1e-4 moves G''_1 by
-            # 7e-6 against a BDF2 time error of 3e-3; 25 dt^2 keeps that ratio
-            rtol = min(1e-4, max(1e-12, 25.0 * self.dt ** 2))
-        if not (math.isfinite(rtol) and rtol > 0):
-            raise ValueError(f"solver_rtol must be > 0, got {rtol!r}")
-        self.solver_rtol = float(rtol)
         if links is None:
             self.links, self._n_links = None, 0
             self.crosslink_stiffness, self.box = 0.0, box
@@ -467,13 +396,13 @@ class Simulation:
         can be checkpointed or inspected.
         """
         saved = (self._alpha.copy(), self.last_forces.copy(), self._tension.copy(),
-                 self.solver_iterations, self.solver_solves, self.min_steric_distance)
+                 self.solver.counters(), self.min_steric_distance)
         try:
             return self._step()
         except FibreBlowUp:
-            (a, lf, tn, self.solver_iterations, self.solver_solves,
-             self.min_steric_distance) = saved
+            a, lf, tn, counters, self.min_steric_distance = saved
             self._alpha[:], self.last_forces[:], self._tension[:] = a, lf, tn
+            self.solver.restore_counters(counters)
             raise
 
     def _check_divergence(self, t0, g0, g1, fibre_stress, other):
@@ -666,35 +595,9 @@ class Simulation:
         self.last_contact_count = 0 if con is None else len(con.fibres)
         if not self.last_contact_count:
             return forces, None
-        nc = len(con.fibres)
-        n_pos = d.s_position.shape[0]
-        rows = interpolation_matrix(d.s_position, con.s.reshape(-1)).reshape(nc, 2, n_pos)
-        rows = np.ascontiguousarray(rows)
-        Xa_c = np.einsum("lem,lemk->lek", rows, X_a[con.fibres])
-        if tau_b is tau_a and xmp_b is xmp_a:
-            e = np.zeros((nc, 3))
-        else:
-            X_b = positions_from_state(tau_b, xmp_b, d.chi)
-            dX = np.einsum("lem,lemk->lek", rows, X_b[con.fibres]) - Xa_c
-            e = dX[:, 0] - dX[:, 1]
-        # the image of a contact across the gradient boundary moves with the strain
-        e[:, 0] -= self.box * con.image_y * (g_t - g_a)
-        # implicit stiffness: the contact's PSD Hessian along its force
-        # direction only.  The full PSD sum also stiffens the tangential
-        # directions (sliding of a crossing), where the true force has no
-        # such stiffness; measured to freeze crossings and inflate the stress
-        # 10x at eps0 = 10 (docs/decisions.md D17)
-        fn = np.linalg.norm(con.force, axis=1)
-        n = con.force / np.where(fn > 0, fn, 1.0)[:, None]
-        k_n = np.einsum("la,lab,lb->l", n, con.hess, n)
-        hess = np.ascontiguousarray(np.where(fn > 0, k_n, 0.0)[:, None, None]
-                                    * n[:, :, None] * n[:, None, :])
-        f_off = -np.einsum("lab,lb->la", hess, e)
-        scatter_pair_forces(con.fibres, rows, f_off, forces)
-        r = Xa_c[:, 0] - Xa_c[:, 1] - con.offset
-        return forces, {"fibres": con.fibres, "hess": hess,
-                        "rows": rows, "row_chi": np.ascontiguousarray(rows @ d.chi),
-                        "r": np.ascontiguousarray(r), "f": f_off}
+        X_b = None if (tau_b is tau_a and xmp_b is xmp_a) else positions_from_state(
+            tau_b, xmp_b, d.chi)
+        return forces, linearise_contacts(con, d, X_a, X_b, self.box, g_a, g_t, forces)
 
     def _split_step(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
                     implicit, r_a, f_lin, contact, other):
@@ -732,8 +635,12 @@ class Simulation:
                 J_all = np.empty((nl + nc, 2, 3, self._A.shape[1]))
                 end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
                 pairs = (row_chi,)
-            self._coupled_solve(t0, theta * h, fibres_all, hess_all, J_all, end_start, ends,
-                                pairs)
+            if pairs is None:
+                site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J_all)
+            else:
+                point_jacobians(fibres_all, pairs[0], self._V, self.n_tangent, J_all)
+            self.solver.solve(self._A, self._rhs, self._V, self._alpha, fibres_all, hess_all,
+                              J_all, end_start, ends, theta * h, self.step_count, t0)
             force_impl = np.zeros_like(self._zero_force)
             if nl:
                 dforce = np.empty((nl, 3))
@@ -778,13 +685,9 @@ class Simulation:
                  "alpha": self._alpha.copy(),
                  # the lagged tension of the implicit tension stiffness
                  "last_forces": self.last_forces.copy(),
-                 "solver_iterations": np.array(self.solver_iterations),
-                 "solver_solves": np.array(self.solver_solves)}
-        if self._coarse is not None:
-            # the kept coarse operator: a resumed run preconditions alike
-            E = self._coarse[0]
-            state.update(coarse_data=E.data.copy(), coarse_indices=E.indices.copy(),
-                         coarse_indptr=E.indptr.copy(), coarse_its=np.array(self._coarse_its))
+                 # the counters and the kept coarse operator (a resumed run
+                 # preconditions alike)
+                 **self.solver.get_state()}
         if self._tau_prev is not None:
             state["tau_prev"] = self._tau_prev.copy()
             state["xmp_prev"] = self._xmp_prev.copy()
@@ -801,16 +704,7 @@ class Simulation:
         self.step_count = int(state["step_count"])
         self.last_forces[:] = state["last_forces"]
         self._alpha[:] = state["alpha"]
-        self.solver_iterations = int(state["solver_iterations"])
-        self.solver_solves = int(state["solver_solves"])
-        if "coarse_data" in state:
-            n = len(state["coarse_indptr"]) - 1
-            E = sp.csc_matrix((np.array(state["coarse_data"]), np.array(state["coarse_indices"]),
-                               np.array(state["coarse_indptr"])), shape=(n, n))
-            self._coarse = (E, CoarseFactor.factorise(E))
-            self._coarse_its = int(state["coarse_its"])
-        else:
-            self._coarse = None
+        self.solver.set_state(state)
         if "tau_prev" in state:
             self._tau_prev = np.array(state["tau_prev"])
             self._xmp_prev = np.array(state["xmp_prev"])
@@ -832,63 +726,30 @@ class Simulation:
                       else "constrained solve failed (matrix not positive definite)")
             raise FibreBlowUp(self.step_count, t0, f, reason)
 
-    def _coupled_solve(self, t0, coupling_dt, fibres, hess, J, end_start, ends, pairs):
-        """PCG on all fibres' alphas (see core.coupled) for the point pairs
-        ``fibres`` (implicit links, then steric contacts) with Hessian blocks
-        ``hess``; J receives the point Jacobians (from the links' sites, or
-        from ``pairs = (row_chi,)`` when there are contacts)."""
-        if pairs is None:
-            lk = self.links
-            site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J)
-        else:
-            point_jacobians(fibres, pairs[0], self._V, self.n_tangent, J)
-        bad = build_preconditioner(self._A, hess, J, coupling_dt, end_start, ends, self._P)
-        if bad >= 0:
-            raise FibreBlowUp(self.step_count, t0, bad, "preconditioner block not positive "
-                                                        "definite")
-        mode = PRECONDITIONER_MODES[self.preconditioner]
-        # warm start: the previous step's alpha (the first step: block-Jacobi)
-        if self.step_count == 0 or not np.all(np.isfinite(self._alpha)):
-            self._alpha[:] = 0.0
-        if not mode:
-            its, res = pcg(self._A, fibres, hess, J, end_start, ends, self._rhs, coupling_dt,
-                           self._P, np.zeros(self._A.shape[:2] + (0,)),
-                           CoarseFactor.empty().arrays, 0, self._alpha, self.solver_rtol,
-                           self.solver_max_iter)
-        else:
-            Z = np.empty(self._A.shape[:2] + (self.coarse_modes,))
-            rigid_modes(self._V, self.coarse_modes, Z)
-            fresh = (self.coarse_refresh == 0 or self._coarse is None
-                     or self._coarse_its > self.coarse_refresh
-                     or self._coarse[0].shape[0] != Z.shape[0] * Z.shape[2])
-            start = None if fresh else self._alpha.copy()
-            while True:
-                if fresh:
-                    E = coarse_operator(self._A, Z, fibres, hess, J, coupling_dt)
-                    self._coarse = (E, CoarseFactor.factorise(E))
-                    self.coarse_factorisations += 1
-                # with a kept factor: at most 2 coarse_refresh iterations
-                cap = self.solver_max_iter if fresh else 2 * self.coarse_refresh
-                its, res = pcg(self._A, fibres, hess, J, end_start, ends, self._rhs,
-                               coupling_dt, self._P, Z, self._coarse[1].arrays, mode,
-                               self._alpha, self.solver_rtol, cap)
-                if its >= 0 or fresh:
-                    break
-                # the kept factor did not do: again from the same start, fresh
-                self._alpha[:] = start
-                fresh = True
-            self._coarse_its = abs(its)
-        if its < 0:
-            raise FibreBlowUp(self.step_count, t0, -1,
-                              f"coupled link solve did not converge: relative residual "
-                              f"{res:.3e} after {-its} iterations (rtol {self.solver_rtol:.1e})")
-        self.solver_iterations += its
-        self.solver_solves += 1
-
     @property
     def mean_solver_iterations(self) -> float:
         """Mean PCG iterations per step of the implicit-link solve (0 if unused)."""
-        return self.solver_iterations / self.solver_solves if self.solver_solves else 0.0
+        return self.solver.mean_iterations
+
+    @property
+    def solver_iterations(self) -> int:
+        """PCG iterations of the coupled solve so far."""
+        return self.solver.iterations
+
+    @property
+    def solver_solves(self) -> int:
+        """Coupled solves so far (one per step with implicit links or contacts)."""
+        return self.solver.solves
+
+    @property
+    def coarse_factorisations(self) -> int:
+        """How often the two-level coarse operator was factorised."""
+        return self.solver.factorisations
+
+    @property
+    def solver_rtol(self) -> float:
+        """Relative residual at which the coupled solve stops."""
+        return self.solver.rtol
 
     def stress_by_group(self, fibre_stress: np.ndarray) -> np.ndarray:
         """Sum per-fibre stress (nf, 2, 3, 3) into (n_groups, 2, 3, 3), fixed order."""

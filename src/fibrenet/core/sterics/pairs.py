@@ -5,7 +5,7 @@ different fibres closer than ``r_c``.  Finding them (a cell list over coarse
 points, then the fine points of close coarse pairs) costs about as much as a
 whole core time step, while the pairs themselves change slowly.  So the search
 here writes the pairs out, and the forces are summed over that list
-(`_listed_forces`).  A search with a *skin* s lists every pair closer than
+(`sterics.pair_sum`).  A search with a *skin* s lists every pair closer than
 ``r_c + s``; the list stays valid while no pair can have closed that gap
 (`StericPairList`).
 
@@ -42,72 +42,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .periodic import wrap_deforming_into, reduce_strain
+from ..periodic import cell_list, neighbour_cell, reduce_strain
 
 __all__ = ["StericPairList"]
-
-
-@njit(cache=True, error_model="numpy")
-def _cell_list(Y, box, strain, r_cut, max_cells):
-    """Cell list of points Y in wrapped deforming coordinates (see the
-    `sterics` module docstring): returns (W, M, nc0, nc1, nc2, cell_of, start, order)."""
-    n_pts = Y.shape[0]
-    g = strain
-    # wrapped deforming coordinates W and the image M removed by wrapping:
-    # Y'_P = W_P + L M_P.  Points of one fibre can wrap differently (fibres
-    # are unwrapped and stick out of the box), so "same fibre" only means
-    # "self-interaction" when the *total* image between the unwrapped
-    # points is zero, not the image between the wrapped cells.
-    W = np.empty((n_pts, 3))
-    M = np.empty((n_pts, 3), dtype=np.int64)
-    wrap_deforming_into(Y, box, g, W, M)
-
-    # cell counts: widest grid whose cells are still >= the required width
-    nc0 = max(1, int(math.floor(box / (r_cut * math.sqrt(1.0 + g * g)))))
-    nc1 = max(1, int(math.floor(box / r_cut)))
-    nc2 = nc1
-    # a sparse system (tiny cut-off, big box) could ask for far more cells
-    # than memory allows; coarser cells stay correct (only wider than
-    # needed), so the count is capped at max_cells
-    limit = max(max_cells, 1)
-    while nc0 * nc1 * nc2 > limit:
-        f = (nc0 * nc1 * nc2 / limit) ** (1.0 / 3.0) * 1.01
-        nc0 = max(1, int(nc0 / f))
-        nc1 = max(1, int(nc1 / f))
-        nc2 = max(1, int(nc2 / f))
-    h0 = box / nc0
-    h1 = box / nc1
-    h2 = box / nc2
-    n_cells = nc0 * nc1 * nc2
-    cell_of = np.empty(n_pts, dtype=np.int64)
-    counts = np.zeros(n_cells + 1, dtype=np.int64)
-    for P in range(n_pts):
-        c0 = min(int(W[P, 0] / h0), nc0 - 1)
-        c1 = min(int(W[P, 1] / h1), nc1 - 1)
-        c2 = min(int(W[P, 2] / h2), nc2 - 1)
-        c = (c0 * nc1 + c1) * nc2 + c2
-        cell_of[P] = c
-        counts[c + 1] += 1
-    start = np.cumsum(counts)
-    # stable counting sort: points of a cell in increasing index order
-    order = np.empty(n_pts, dtype=np.int64)
-    fill = start[:-1].copy()
-    for P in range(n_pts):
-        c = cell_of[P]
-        order[fill[c]] = P
-        fill[c] += 1
-
-    return W, M, nc0, nc1, nc2, cell_of, start, order
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _neighbour_cell(t, n):
-    """Cell index t in [-1, n] wrapped into [0, n), and the image crossed."""
-    if t < 0:
-        return t + n, -1
-    if t >= n:
-        return t - n, 1
-    return t, 0
 
 
 
@@ -139,7 +76,7 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
     """
     n_c = Yc.shape[0]
     g = strain
-    W, M, nc0, nc1, nc2, cell_of, start, order = _cell_list(Yc, box, g, coarse_cut, max_cells)
+    W, M, nc0, nc1, nc2, cell_of, start, order = cell_list(Yc, box, g, coarse_cut, max_cells)
     rl2 = r_list * r_list
     cc2 = coarse_cut * coarse_cut
     d_own = 0.5 * (coarse_cut - r_list)
@@ -169,13 +106,13 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
         for iP in range(start[c], start[c + 1]):
             A = order[iP]
             for o0 in range(-1, 2):
-                t0, i0 = _neighbour_cell(c0 + o0, nc0)
+                t0, i0 = neighbour_cell(c0 + o0, nc0)
                 for o1 in range(-1, 2):
-                    t1, i1 = _neighbour_cell(c1 + o1, nc1)
+                    t1, i1 = neighbour_cell(c1 + o1, nc1)
                     for o2 in range(-1, 2):
                         if half and (o0 < 0 or (o0 == 0 and (o1 < 0 or (o1 == 0 and o2 < 0)))):
                             continue
-                        t2, i2 = _neighbour_cell(c2 + o2, nc2)
+                        t2, i2 = neighbour_cell(c2 + o2, nc2)
                         cn = (t0 * nc1 + t1) * nc2 + t2
                         lo = start[cn]
                         if half and o0 == 0 and o1 == 0 and o2 == 0:
