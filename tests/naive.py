@@ -6,6 +6,7 @@ independently of the code it checks, so the two can be compared.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import Counter
@@ -261,3 +262,123 @@ def steric_contact_sums(X, E, w, length, box, g, delta, eps0, radius):
                         acc[2] += (tr * s[:, None]).sum()
                         acc[3] += (tr * s[None, :]).sum()
     return out
+
+
+# ---------------------------------------------------------------------------
+# periodic RPY mobility (fibrenet.core.ewald)
+# ---------------------------------------------------------------------------
+
+
+def rpy_free(r, a, mu):
+    """Free-space Rotne-Prager-Yamakawa tensor of one separation r (3,), the
+    overlap form for |r| < 2a (Rotne & Prager 1969; Wajnryb et al. 2013)."""
+    r = np.asarray(r, float)
+    d = math.sqrt(float(r @ r))
+    if d == 0.0:
+        return np.eye(3) / (6 * math.pi * mu * a)
+    rr = np.outer(r, r) / d ** 2
+    if d >= 2 * a:
+        return ((1 + 2 * a * a / (3 * d * d)) * np.eye(3) + (1 - 2 * a * a / (d * d)) * rr) / (
+            8 * math.pi * mu * d)
+    return ((1 - 9 * d / (32 * a)) * np.eye(3) + 3 * d / (32 * a) * rr) / (6 * math.pi * mu * a)
+
+
+def rpy_free_sum(points, forces, a, mu, groups=None):
+    """sum_j M(x_i - x_j) f_j over all j (self included) or, with groups, over
+    the j of i's group only; separations as given."""
+    points = np.asarray(points, float)
+    u = np.zeros_like(points)
+    for i in range(len(points)):
+        for j in range(len(points)):
+            if groups is None or groups[i] == groups[j]:
+                u[i] += rpy_free(points[i] - points[j], a, mu) @ forces[j]
+    return u
+
+
+def _beenakker_split(k, eta):
+    """H(k) = (1 + x + x^2/2) exp(-x), x = k^2/(4 eta^2): a splitting function
+    other than the module's Hasimoto (1 + x) exp(-x); 1 - H = O(k^6)."""
+    x = k * k / (4 * eta * eta)
+    return (1 + x + x * x / 2) * np.exp(-x)
+
+
+@functools.lru_cache(maxsize=4)
+def _gauss_legendre(n_nodes):
+    return np.polynomial.legendre.leggauss(n_nodes)
+
+
+def hasimoto_split(k, xi):
+    """Hasimoto's splitting function (1 + x) exp(-x), x = k^2/(4 xi^2)."""
+    x = k * k / (4 * xi * xi)
+    return (1 + x) * np.exp(-x)
+
+
+def wave_real_space(r, a, mu, eta, k_cut, split=None, n_nodes=800):
+    """(A, B) of the inverse Fourier transform of sinc(ka)^2 H(k) (I - kk/k^2)/(mu k^2)
+    (H: ``split``, default `_beenakker_split`) at distances r, by Gauss-Legendre
+    quadrature of
+    A = int phi (j0(kr) - j1(kr)/(kr)) dk / (2 pi^2),  B = int phi j2(kr) dk / (2 pi^2)."""
+    from scipy.special import spherical_jn
+
+    t, w = _gauss_legendre(n_nodes)
+    k = 0.5 * k_cut * (t + 1)
+    w = 0.5 * k_cut * w
+    phi = np.sinc(k * a / np.pi) ** 2 * (split or _beenakker_split)(k, eta) / mu
+    x = np.asarray(r, float)[:, None] * k[None, :]
+    xs = np.where(x > 1e-3, x, 1.0)
+    j1x = np.where(x > 1e-3, spherical_jn(1, xs) / xs, 1 / 3 - x * x / 30)
+    A = ((spherical_jn(0, x) - j1x) * phi * w).sum(axis=1) / (2 * np.pi ** 2)
+    B = (spherical_jn(2, x) * phi * w).sum(axis=1) / (2 * np.pi ** 2)
+    return A, B
+
+
+def rpy_lattice_sum(points, forces, box, strain, a, mu, eta=None):
+    """u_i = sum_j sum_n M(x_i - x_j - B n) f_j in the sheared lattice
+    B = box [[1, g, 0], [0, 1, 0], [0, 0, 1]] (g as given, not reduced), k = 0
+    mode left out, by an Ewald sum of its own: the splitting `_beenakker_split`
+    with eta = 8 / box, the Fourier sum over every reciprocal vector
+    2 pi B^-T n with H > 3e-17 relative to 1 (k^2 / (4 eta^2) < 45), the real
+    sum over every lattice image within 2a + 7.5 / eta of the free-space RPY
+    tensor minus the quadrature of the wave kernel."""
+    points = np.asarray(points, float)
+    forces = np.asarray(forces, float)
+    eta = 8.0 / box if eta is None else eta
+    g = strain
+    Bm = box * np.array([[1.0, g, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    G = 2 * np.pi * np.linalg.inv(Bm).T
+    vol = abs(np.linalg.det(Bm))
+    # Fourier part
+    k_cut = 2 * eta * math.sqrt(45.0)
+    nmax = int(math.ceil(k_cut * box * (1 + abs(g)) / (2 * np.pi))) + 1
+    rng = np.arange(-nmax, nmax + 1)
+    n = np.array(np.meshgrid(rng, rng, rng, indexing="ij")).reshape(3, -1).T
+    k = n @ G.T
+    kk = (k * k).sum(axis=1)
+    keep = (kk > 0) & (kk <= k_cut * k_cut)
+    k, kk = k[keep], kk[keep]
+    kn = np.sqrt(kk)
+    fac = np.sinc(kn * a / np.pi) ** 2 * _beenakker_split(kn, eta) / (mu * kk * vol)
+    phase = np.exp(-1j * points @ k.T)                    # (n_pts, n_k)
+    S = phase.T @ forces                                  # sum_j f_j e^{-ik.x_j}
+    S = S - k * ((k * S).sum(axis=1) / kk)[:, None]       # (I - kk/k^2) S
+    u = np.real(np.conj(phase) @ (fac[:, None] * S))
+    # real part
+    r_cut = 2 * a + 7.5 / eta
+    m = np.array(list(itertools.product(range(-5, 6), range(-3, 4), range(-3, 4))), float)
+    shifts = m @ Bm.T
+    rows = []
+    for i in range(len(points)):
+        for j in range(len(points)):
+            d = points[i] - points[j] - shifts
+            r = np.sqrt((d * d).sum(axis=1))
+            rows += [(i, j, dv) for dv in d[r < r_cut]]
+    r = np.array([math.sqrt(float(dv @ dv)) for _, _, dv in rows])
+    Aw, Bw = wave_real_space(r, a, mu, eta, k_cut)
+    for (i, j, dv), rv, aw, bw in zip(rows, r, Aw, Bw):
+        rr = np.outer(dv, dv) / rv ** 2 if rv > 0 else np.zeros((3, 3))
+        u[i] += (rpy_free(dv, a, mu) - aw * np.eye(3) - bw * rr) @ forces[j]
+    return u
+
+
+#: Hasimoto's (1959) constant of the simple cubic lattice of point forces
+HASIMOTO_SC = 2.8372974794806
