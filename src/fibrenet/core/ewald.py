@@ -29,7 +29,7 @@ cut-off perturbs the operator by its truncation error.
   ``k_n . x = 2 pi n . B^-1 x``: a type-1 NUFFT of the forces at the deforming
   (unit-cube) coordinates ``B^-1 x``, the kernel, a type-2 NUFFT back.
 * Near field: ``sum_j sum_n (M - w)(x_i - x_j - R_n) f_j`` over the images
-  closer than r_c, through the cell list of ``core.steric_pairs``, including
+  closer than r_c, through the cell list of ``core.periodic``, including
   j = i, n = 0: ``(1/(6 pi mu a) - w(0)) f_i``.
 
 w in real space: ``w = (grad grad - I lap) chi`` with chi radial and
@@ -71,8 +71,7 @@ import finufft
 import numpy as np
 from numba import njit, prange
 
-from .periodic import check_box, check_strain, reduce_strain
-from .steric_pairs import _cell_list, _neighbour_cell
+from .periodic import cell_list, check_box, check_strain, neighbour_cell, reduce_strain
 
 __all__ = ["EwaldParameters", "ewald_parameters", "ewald_rpy_velocities", "rpy_tensor"]
 
@@ -210,7 +209,7 @@ def _rpy_ab(r, a):
 def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, xi, r_cut,
                 cA, cB, nu, inv_mu, out):
     """out[i] += sum over sources and images within r_c of (M - w) f (cell list of
-    `steric_pairs._cell_list`, the full 27-cell stencil per target)."""
+    `periodic.cell_list`, the full 27-cell stencil per target)."""
     rc2 = r_cut * r_cut
     for i in prange(W.shape[0]):
         c = cell_of[i]
@@ -221,11 +220,11 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, xi, 
         uy = 0.0
         uz = 0.0
         for o0 in range(-1, 2):
-            t0, i0 = _neighbour_cell(c0 + o0, nc0)
+            t0, i0 = neighbour_cell(c0 + o0, nc0)
             for o1 in range(-1, 2):
-                t1, i1 = _neighbour_cell(c1 + o1, nc1)
+                t1, i1 = neighbour_cell(c1 + o1, nc1)
                 for o2 in range(-1, 2):
-                    t2, i2 = _neighbour_cell(c2 + o2, nc2)
+                    t2, i2 = neighbour_cell(c2 + o2, nc2)
                     cn = (t0 * nc1 + t1) * nc2 + t2
                     for idx in range(start[cn], start[cn + 1]):
                         j = order[idx]
@@ -491,7 +490,7 @@ def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: f
             raise ValueError(f"groups must be integers of shape ({n},), "
                              f"got {grp.dtype} {grp.shape}")
     cA, cB, nu = _series_coefficients(par.xi * a)
-    W, _, nc0, nc1, nc2, cell_of, start, order = _cell_list(pts, box, g, par.r_cut,
+    W, _, nc0, nc1, nc2, cell_of, start, order = cell_list(pts, box, g, par.r_cut,
                                                             max(27, 4 * n))
     out = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
     _near_field(W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.xi, par.r_cut,
