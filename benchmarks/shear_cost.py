@@ -1,8 +1,8 @@
 """Cost of a network shear step relative to the bare core step.
 
 For random networks at the paper's density (300 fibres in a cube of side 1.5;
-3000 fibres in a cube of side 1.5 * 10^(1/3)), N = 12, N_u = 3, prints the
-wall time per fibre-step of
+n fibres in a cube of side 1.5 (n/300)^(1/3)), N_u = 3, prints the
+wall time per fibre-step (N = 12 unless ``--n-tangent``) of
 
 * the bare core step (no links, no sterics),
 * links explicit + sterics explicit,
@@ -17,7 +17,8 @@ time loop does between searches).
 The random networks start out of equilibrium (overlapping fibres, links at
 their initial length under shear): each simulation first runs ``--warmup``
 steps, so that the timings are of the settled run rather than the transient
-in which the pair list is searched almost every step.  The number of pair
+in which the pair list is searched almost every step; the steric strength
+rises linearly to its value over the first half of the warm-up.  The number of pair
 searches per 100 timed steps is printed too.
 
     NUMBA_NUM_THREADS=1 python benchmarks/shear_cost.py
@@ -77,16 +78,17 @@ def main():
                    help="steps run before timing (the random network's transient)")
     p.add_argument("--fibres", type=int, nargs="+", default=[300, 3000])
     p.add_argument("--rounds", type=int, default=5, help="timed blocks per simulation")
+    p.add_argument("--n-tangent", type=int, default=12, help="N, tangent points per fibre")
     args = p.parse_args()
-    print(f"# threads = {numba.get_num_threads()}, warm-up {args.warmup} steps, best of "
-          f"{args.rounds} interleaved blocks")
+    print(f"# threads = {numba.get_num_threads()}, N = {args.n_tangent}, warm-up {args.warmup} "
+          f"steps, best of {args.rounds} interleaved blocks")
     print("| fibres | links | core us/fibre-step | explicit links + sterics | ratio | searches "
           "/ 100 steps | implicit links + sterics | ratio | PCG its | searches / 100 steps | "
           "link kernel ms | steric: search + sum ms | steric: kept list ms |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for nf in args.fibres:
         box = 1.5 * (nf / 300) ** (1 / 3)
-        net = random_network(nf, box=box, n_tangent=12, n_uniform=3, seed=1, link_cutoff=0.1,
+        net = random_network(nf, box=box, n_tangent=args.n_tangent, n_uniform=3, seed=1, link_cutoff=0.1,
                              rest_length="initial")
         flow = OscillatoryShear(1.0)
         n_steps = max(20, 6000 // nf)
@@ -97,8 +99,14 @@ def main():
             sims[scheme] = Simulation(net.positions, links=net.links, crosslink_stiffness=800.0,
                                       box=box, link_scheme=scheme,
                                       sterics=Sterics(1.0, scheme=scheme), **base)
+        n_warm = max(args.warmup, 3)
         for s in sims.values():
-            for _ in range(max(args.warmup, 3)):
+            for k in range(n_warm):
+                if s.sterics is not None:
+                    # random fibres cross: the sterics ramp up over the
+                    # warm-up (at full strength the first step can move a
+                    # crossing by more than the divergence guard allows)
+                    s.set_steric_strength(1.0 * min(1.0, (k + 1) / (0.5 * n_warm)))
                 s.step()
         best, searches = interleaved(sims, n_steps, args.rounds)
         core = best["core"]
