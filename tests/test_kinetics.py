@@ -383,7 +383,7 @@ def test_one_link_three_sites_match_the_matching_distribution():
     ms, se_s = _mean_se(single)
     assert np.all(np.abs(ms - x) < 4 * se_s)
     # never more than one link end per site, partners symmetric
-    p = kin._partner
+    p = kin.partners
     assert np.all((p < 0) | (p[np.maximum(p, 0)] == np.arange(3)))
 
 
@@ -412,9 +412,9 @@ def test_update_sites_matches_a_full_search_along_a_random_walk():
     rebuilt = 0
     for _ in range(60):
         X = X + 0.001 * rng.standard_normal(X.shape)       # some sites cross the box
-        before = kin._verlet_sites
+        before = kin.candidate_list_builds
         kin.update_sites(X)
-        rebuilt += kin._verlet_sites is not before
+        rebuilt += kin.candidate_list_builds - before
         fresh = LinkerKinetics(X, BOX, **PAPER, kT=KT, K_c=KC, ell=ELL, seed=1)
         assert np.array_equal(kin.candidate_pairs, fresh.candidate_pairs)
         np.testing.assert_array_equal(kin.candidate_weights, fresh.candidate_weights)

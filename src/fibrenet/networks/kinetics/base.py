@@ -174,6 +174,8 @@ class LinkerKinetics:
         self._site_fibre = np.repeat(np.arange(self.n_fibres, dtype=np.int64), self.n_uniform)
         self._state = np.zeros(ns, dtype=np.int8)
         self._partner = np.full(ns, -1, dtype=np.int64)
+        #: how often the Verlet list of candidate pairs was built
+        self.candidate_list_builds = 0
         self._find_candidates()
         self.rng = np.random.default_rng(seed)
         self.time = 0.0
@@ -246,6 +248,7 @@ class LinkerKinetics:
         self._verlet_pairs = pairs[order]
         self._verlet_sites = sites.copy()
         self._verlet_skin = skin
+        self.candidate_list_builds += 1
         self._measure_candidates()
 
     def _measure_candidates(self):
@@ -320,6 +323,12 @@ class LinkerKinetics:
         v = self._state.view()
         v.flags.writeable = False
         return v
+
+    @property
+    def partners(self) -> np.ndarray:
+        """The site each site is linked to (-1: none), a copy: for the models
+        with at most one link end per site."""
+        return self._partner.copy()
 
     @property
     def n_sites(self) -> int:
