@@ -205,6 +205,17 @@ def _rpy_ab(r, a):
     return 1.0 / (6.0 * math.pi * a), 0.0
 
 
+@njit(cache=True, error_model="numpy")
+def _rpy_tensors(r, a, inv_mu, out):
+    """out[k] = M_RPY(r[k]) (`_rpy_ab`), for `rpy_tensor`."""
+    for k in range(r.shape[0]):
+        d = math.sqrt(r[k, 0] * r[k, 0] + r[k, 1] * r[k, 1] + r[k, 2] * r[k, 2])
+        am, bm = _rpy_ab(d, a)
+        for p in range(3):
+            for q in range(3):
+                out[k, p, q] = (bm * r[k, p] * r[k, q] + (am if p == q else 0.0)) * inv_mu
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
 def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, xi, r_cut,
                 cA, cB, nu, inv_mu, out):
@@ -423,21 +434,17 @@ def _far_field(W, forces, box, g, a, xi, n_modes, eps, inv_mu):
 # ---------------------------------------------------------------------------
 
 def rpy_tensor(r, *, radius: float, viscosity: float) -> np.ndarray:
-    """Free-space RPY tensor (with its overlap form) of separations r, shape (..., 3, 3)."""
+    """Free-space RPY tensor (with its overlap form) of separations r, shape (..., 3, 3):
+    the kernel the Ewald sums and the group subtraction evaluate."""
     a = _check_positive(radius, "radius")
     mu = _check_positive(viscosity, "viscosity")
     r = np.asarray(r, dtype=np.float64)
     if r.shape[-1:] != (3,) or not np.all(np.isfinite(r)):
         raise ValueError(f"r must be finite with shape (..., 3), got {r.shape}")
-    d = np.linalg.norm(r, axis=-1)
-    far = d >= 2 * a
-    ds = np.where(d > 0, d, 1.0)
-    A = np.where(far, (1 + 2 * a * a / (3 * ds * ds)) / (8 * np.pi * ds),
-                 (1 - 9 * d / (32 * a)) / (6 * np.pi * a))
-    B = np.where(far, (1 - 2 * a * a / (ds * ds)) / (8 * np.pi * ds),
-                 3 * d / (32 * a) / (6 * np.pi * a))
-    rr = r[..., :, None] * r[..., None, :] / (ds * ds)[..., None, None]
-    return (A[..., None, None] * np.eye(3) + B[..., None, None] * rr) / mu
+    flat = np.ascontiguousarray(r.reshape(-1, 3))
+    out = np.empty((flat.shape[0], 3, 3))
+    _rpy_tensors(flat, a, 1.0 / mu, out)
+    return out.reshape(r.shape[:-1] + (3, 3))
 
 
 def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: float,

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.chebyshev import interpolation_matrix
 from ..core.coupled import scatter_pair_forces
-from ..core.timestep import positions_from_state
 
 __all__ = ["linearise_contacts"]
 
