@@ -8,7 +8,8 @@ import xarray as xr
 import fibrenet
 from fibrenet.analysis.rheology import fourier_coefficients
 from fibrenet.networks.network import Network, random_network
-from fibrenet.runs.shear import ShearConfig, relabel, run_shear, unrelabel, unrelabel_tensor
+from fibrenet.runs.frame import flow_gradient_axes, relabel, relabel_tensor, unrelabel, unrelabel_tensor
+from fibrenet.runs.shear import ShearConfig, run_shear
 
 
 def _small_network(seed=0, n=12):
@@ -33,6 +34,10 @@ def test_relabelling_round_trip():
     assert unrelabel_tensor(s, "y")[1, 2] == 1.0
     assert unrelabel_tensor(s, "z")[2, 0] == 1.0
     assert np.allclose(unrelabel_tensor(t, "x"), t)
+    for d in "xyz":
+        assert np.array_equal(relabel_tensor(unrelabel_tensor(t, d), d), t)
+        f, g = flow_gradient_axes(d)
+        assert unrelabel_tensor(s, d)[f, g] == 1.0      # the shear component, lab frame
 
 
 def test_network_at_rest_stays_at_rest(tmp_path):

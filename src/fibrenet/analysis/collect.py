@@ -27,7 +27,8 @@ from .rheology import analyse_run, hypothesised_double
 from .signatures import normal_stress_harmonics, signature_metrics, subnetwork_signatures
 from ..networks.connectivity import connectivity
 from ..provenance import provenance
-from ..runs.shear import DIRECTION_PERMUTATION, SHEAR_MECHANISMS
+from ..dynamics.datasets import MECHANISMS
+from ..runs.frame import relabel_tensor
 from ..units import scaled, to_cf, unit_label
 from .variance import variance_decomposition
 
@@ -131,7 +132,7 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
     shape = (len(variants), len(amplitudes), len(directions), len(seeds), time.size)
     shear = np.full(shape, np.nan)
     rest = np.full(shape[:4], np.nan)
-    stress = np.full(shape + (n_groups, len(SHEAR_MECHANISMS), 3, 3), np.nan)
+    stress = np.full(shape + (n_groups, len(MECHANISMS), 3, 3), np.nan)
     networks = {}
     described = {k: _run_description(ds) for k, ds in runs.items()}
     table = {name: np.full(shape[:4], fill, dtype=object if isinstance(fill, str) else
@@ -153,10 +154,8 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
         shear[idx] = ds.shear_stress.values
         if "shear_stress_rest" in ds:
             rest[idx] = float(ds.shear_stress_rest)
-        perm = list(DIRECTION_PERMUTATION[d])
         lab = ds.stress.transpose("time", "group", "mechanism", "row", "col").values
-        # flow frame: fgv[a, b] = lab[P[a], P[b]]
-        stress[idx][:, :lab.shape[1]] = lab[..., perm, :][..., perm]
+        stress[idx][:, :lab.shape[1]] = relabel_tensor(lab, d)     # flow frame
         networks.setdefault(s, ds.attrs.get("network_file"))
     strain = np.stack([a * np.sin(2 * np.pi * float(next(iter(runs.values())).attrs["frequency"])
                                   * time) for a in amplitudes])
@@ -182,7 +181,7 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
                                                     "units": "1"}),
                 "direction": directions, "seed": seeds,
                 "time": ("time", time, {"long_name": "time", **scaled("1/f")}),
-                "group": np.arange(n_groups), "mechanism": list(SHEAR_MECHANISMS),
+                "group": np.arange(n_groups), "mechanism": list(MECHANISMS),
                 "i": FRAME, "j": FRAME},
     )
     for name, (_, _, attrs) in RUN_FIELDS.items():

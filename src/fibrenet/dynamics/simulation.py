@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import logging
 import math
-import time as _time
 from dataclasses import replace
 from typing import Callable
 
 import numpy as np
 import xarray as xr
 
-from .. import __version__
 from ..core.chebyshev import discretisation
 from ..core.mobility import local_drag_coefficient
 from ..core.sterics import StericPairList
@@ -26,14 +24,17 @@ from ..core.sterics import steric_forces
 from ..core.coupled import (implicit_link_correction, implicit_pair_correction, point_jacobians,
                            scatter_pair_forces, link_ends_by_fibre, site_jacobians)
 from ..core.links import (link_forces_into, link_hessian_blocks_into, link_stress_by_group_into,
-                         link_vectors_into, linearised_link_forces_into, as_links,
+                         linearised_link_forces_into, as_links,
                          validate_link_arrays)
-from ..core.timestep import (STATUS_NONFINITE, STATUS_OK, add_tension_stiffness,
+from ..core.timestep import (add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)
 from ..core.schemes import SCHEMES, TimeScheme
 from .contacts import linearise_contacts
+from .datasets import FIBRE_MECHANISMS, simulation_dataset
+from .guards import check_divergence, check_status
+from .loop import run_steps
 from .coupled_solve import COARSE_REFRESH, CoupledSolver, default_rtol
 from .flow import NoFlow, OscillatoryShear, SteadyShear
 from .geometry import straight_fibres, tangents_from_positions
@@ -44,9 +45,6 @@ __all__ = ["straight_fibres", "Simulation", "Mobility", "Sterics", "FibreBlowUp"
            "tangents_from_positions"]
 
 log = logging.getLogger(__name__)
-
-FIBRE_MECHANISMS = ("constraint", "bending")
-
 
 class Simulation:
     """Inextensible slender-body fibres in a background shear flow.
@@ -314,8 +312,6 @@ class Simulation:
             raise ValueError(f"box must be a positive number when links are given, got {box!r}")
         self.links, self._n_links = lk, len(lk)
         self.crosslink_stiffness, self.box = float(stiffness), float(box)
-        #: link vectors of the divergence check (validated once, here)
-        self._link_r = np.empty((len(lk), 3))
 
     # ------------------------------------------------------------------ setup
     def _build_operators(self):
@@ -404,43 +400,6 @@ class Simulation:
             self._alpha[:], self.last_forces[:], self._tension[:] = a, lf, tn
             self.solver.restore_counters(counters)
             raise
-
-    def _check_divergence(self, t0, g0, g1, fibre_stress, other):
-        """`FibreBlowUp` if the step just computed (``_tau_new``, ``_xmp_new``)
-        moved a node too far from the affine flow, stretched a link to half
-        the box, or produced a non-finite stress."""
-        if not (np.all(np.isfinite(self._tau_new)) and np.all(np.isfinite(self._xmp_new))):
-            bad = ~(np.isfinite(self._tau_new).all(axis=(1, 2))
-                    & np.isfinite(self._xmp_new).all(axis=1))
-            raise FibreBlowUp(self.step_count, t0, int(np.flatnonzero(bad)[0]),
-                              "non-finite position")
-        chi = self.disc.chi
-        X0 = positions_from_state(self.tau, self.xmp, chi)
-        X1 = positions_from_state(self._tau_new, self._xmp_new, chi)
-        dX = X1 - X0
-        dX[..., 0] -= (g1 - g0) * X0[..., 1]         # the affine part (flow x, gradient y)
-        move = np.sqrt(np.einsum("fja,fja->fj", dX, dX)).max(axis=1)
-        bound = self.max_step_displacement * self.disc.length
-        if not move.max() <= bound:
-            f = int(np.argmax(np.where(np.isfinite(move), move, np.inf)))
-            raise FibreBlowUp(self.step_count, t0, f,
-                              f"a node moved {move[f]:.3g} off the affine flow in one step "
-                              f"(bound {bound:.3g}): the step diverges; reduce dt")
-        if self._n_links:
-            lk = self.links
-            r = self._link_r
-            link_vectors_into(X1, self.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, self.box,
-                              g1, r)
-            length = np.sqrt(np.einsum("la,la->l", r, r))
-            if not length.max() < 0.5 * self.box:
-                k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
-                raise FibreBlowUp(self.step_count, t0, int(lk.fibres[k, 0]),
-                                  f"link {k} stretched to {length[k]:.3g} >= box/2 "
-                                  f"({0.5 * self.box:.3g}): the step diverges; reduce dt")
-        if not (np.all(np.isfinite(fibre_stress)) and np.all(np.isfinite(other))):
-            bad = ~np.isfinite(fibre_stress).all(axis=(1, 2, 3))
-            f = int(np.flatnonzero(bad)[0]) if bad.any() else -1
-            raise FibreBlowUp(self.step_count, t0, f, "non-finite stress")
 
     def _step(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.disc
@@ -548,7 +507,7 @@ class Simulation:
                            self._alpha, self._V, self._tau_new, self._xmp_new,
                            self._fibre_stress, self.last_forces, self.last_velocity,
                            self._status, self._n_clamped)
-            self._check_status(t0)
+            check_status(self._status, self.step_count, t0)
             if self._n_links:
                 other[:, 0] = link_stress
         else:
@@ -557,7 +516,8 @@ class Simulation:
                              contact, other)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
-        self._check_divergence(t0, g0, self.flow.strain(t1), self._fibre_stress, other)
+        check_divergence(self, self._tau_new, self._xmp_new, t0, g0, self.flow.strain(t1),
+                         self._fibre_stress, other)
         if SCHEMES[self.time_scheme].history:
             if self._tau_prev is None:
                 self._tau_prev, self._xmp_prev = self.tau.copy(), self.xmp.copy()
@@ -612,7 +572,7 @@ class Simulation:
                            d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
                            self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
                            self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
-        self._check_status(t0)
+        check_status(self._status, self.step_count, t0)
         if self.implicit_tension:
             add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
                                   tau_b, d.chi, theta * h, self._tension)
@@ -660,12 +620,12 @@ class Simulation:
             forces = forces + force_impl
         else:
             solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
-            self._check_status(t0)
+            check_status(self._status, self.step_count, t0)
         finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
                          u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
                          d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
                          self.last_forces, self.last_velocity, self._status)
-        self._check_status(t0)
+        check_status(self._status, self.step_count, t0)
 
     @property
     def stress_time_offset(self) -> float:
@@ -719,13 +679,6 @@ class Simulation:
         link_stress_by_group_into(r_a, f, self.links.fibres, self.groups, 1.0 / self.volume, out)
         return out
 
-    def _check_status(self, t0):
-        if np.any(self._status != STATUS_OK):
-            f = int(np.flatnonzero(self._status)[0])
-            reason = ("non-finite velocity" if self._status[f] == STATUS_NONFINITE
-                      else "constrained solve failed (matrix not positive definite)")
-            raise FibreBlowUp(self.step_count, t0, f, reason)
-
     @property
     def mean_solver_iterations(self) -> float:
         """Mean PCG iterations per step of the implicit-link solve (0 if unused)."""
@@ -778,25 +731,17 @@ class Simulation:
         if n_steps < 0:
             raise ValueError(f"t_end ({t_end}) is before the current time ({self.time})")
         times, strains, stresses = [], [], []
-        wall0 = last = _time.perf_counter()
-        for i in range(n_steps):
-            t0 = self.time
-            fibre_stress, ext = self.step()
-            if self.step_count % self.sample_every == 0:
-                tm = t0 + self.stress_time_offset
-                by_group = self.stress_sample(fibre_stress, ext)
-                times.append(tm)
-                strains.append(self.flow.strain(tm))
-                stresses.append(by_group)
-            now = _time.perf_counter()
-            if now - last > progress_every:
-                last = now
-                rate = (i + 1) / (now - wall0)
-                log.info("step %d/%d  t=%.4f  %.1f steps/s  ETA %.0f s", i + 1, n_steps,
-                         self.time, rate, (n_steps - i - 1) / rate)
+
+        def keep(k, tm, by_group):
+            times.append(tm)
+            strains.append(self.flow.strain(tm))
+            stresses.append(by_group)
+
+        run_steps(self, self.step_count + n_steps, keep, sample_every=self.sample_every,
+                  progress_every=progress_every)
         n_mech = len(self.mechanisms)
-        return self._dataset(np.array(times), np.array(strains),
-                             np.array(stresses).reshape(-1, self.n_groups, n_mech, 3, 3))
+        return simulation_dataset(self, np.array(times), np.array(strains),
+                                  np.array(stresses).reshape(-1, self.n_groups, n_mech, 3, 3))
 
     def stress_sample(self, fibre_stress: np.ndarray, ext: np.ndarray) -> np.ndarray:
         """Stress by (group, mechanism) of one step: (n_groups, n_mechanisms, 3, 3)."""
@@ -804,32 +749,3 @@ class Simulation:
         out[:, :2] = self.stress_by_group(fibre_stress)
         out[:, 2:] = ext
         return out
-
-    def _dataset(self, times, strains, stresses) -> xr.Dataset:
-        by_mech = xr.DataArray(
-            stresses, dims=("time", "group", "mechanism", "row", "col"),
-            coords={"time": times, "group": np.arange(self.n_groups), "mechanism": list(self.mechanisms),
-                    "row": ["x", "y", "z"], "col": ["x", "y", "z"]},
-            attrs={"long_name": "network stress by subnetwork and mechanism "
-                                "(-1/V sum X F^T; solvent stress excluded)",
-                   "units": "1", "stress_scale": "mu f"})
-        ds = xr.Dataset(
-            {
-                "strain": ("time", strains, {"long_name": "shear strain g(t)", "units": "1"}),
-                "stress": (("time", "row", "col"), stresses.sum(axis=(1, 2)),
-                           {"long_name": "total network stress",
-                            "units": "1", "stress_scale": "mu f"}),
-                "stress_by_mechanism": by_mech,
-            },
-            coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
-                                                      "(midpoint; end of step for bdf2)",
-                                             "units": "1", "time_scale": "1/f"})},
-        )
-        ds.attrs.update({
-            "fibrenet_version": __version__, "n_fibres": self.n_fibres,
-            "n_tangent": self.n_tangent, "radius": self.radius, "dt": self.dt,
-            "finite_part": int(self.mobility.finite_part), "delta": self.mobility.delta,
-            "viscosity": self.mobility.viscosity, "volume": self.volume,
-            "clamped_mobility_eigenvalues": self.clamped_total, **self.flow.attrs(),
-        })
-        return ds

@@ -27,23 +27,24 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from ..dynamics.datasets import (MECHANISMS, STRAIN_ATTRS, STRAIN_RATE_ATTRS, TIME_ATTRS, XYZ,
+                                 length_attrs, stress_attrs)
 from ..dynamics.flow import NoFlow, OscillatoryShear
+from ..dynamics.loop import run_steps
 from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
 from ..io import atomic_savez, atomic_write_dataset, prepare_output
 from ..networks.network import Network
 from ..provenance import code_version, provenance
 from ..core.schemes import TIME_SCHEMES, TimeScheme
 from ..dynamics.simulation import FibreBlowUp, Mobility, Simulation, Sterics
+from .frame import AXES, DIRECTION_PERMUTATION, flow_gradient_axes, relabel, unrelabel, unrelabel_tensor
 
-__all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION"]
+__all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION", "SHEAR_MECHANISMS"]
 
 log = logging.getLogger(__name__)
 
 #: stress mechanisms of every shear dataset (absent ones are zero)
-SHEAR_MECHANISMS = ("constraint", "bending", "crosslink", "steric")
-#: solver axis a is lab axis PERM[a]: (flow, gradient, vorticity)
-DIRECTION_PERMUTATION = {"x": (0, 1, 2), "y": (1, 2, 0), "z": (2, 0, 1)}
-AXES = ("x", "y", "z")
+SHEAR_MECHANISMS = MECHANISMS
 
 
 @dataclass
@@ -177,27 +178,6 @@ def _network_digest(net: Network) -> str:
         h.update(np.ascontiguousarray(a).tobytes())
     h.update(repr((net.box, net.length, net.radius)).encode())
     return h.hexdigest()[:16]
-
-
-def relabel(vectors: np.ndarray, direction: str) -> np.ndarray:
-    """Lab -> solver coordinates: solver axis a is lab axis PERM[a]."""
-    return np.ascontiguousarray(vectors[..., list(DIRECTION_PERMUTATION[direction])])
-
-
-def unrelabel(vectors: np.ndarray, direction: str) -> np.ndarray:
-    """Solver -> lab coordinates (inverse of `relabel`)."""
-    perm = DIRECTION_PERMUTATION[direction]
-    out = np.empty_like(vectors)
-    out[..., list(perm)] = vectors
-    return out
-
-
-def unrelabel_tensor(t: np.ndarray, direction: str) -> np.ndarray:
-    """Solver -> lab for tensors on the last two axes: lab[P[a], P[b]] = solver[a, b]."""
-    perm = list(DIRECTION_PERMUTATION[direction])
-    out = np.empty_like(t)
-    out[..., np.array(perm)[:, None], np.array(perm)[None, :]] = t
-    return out
 
 
 #: marker of a shear checkpoint file (``format`` entry of the .npz)
@@ -407,17 +387,22 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             f_ax = 0                                   # solver frame: flow x, gradient y
             sig = []
             n_ramp = int(round(cfg.relax_ramp * n_relax)) if sterics is not None else 0
-            for k in range(n_relax):
+
+            def ramp(r):
+                k = r.step_count
                 if k < n_ramp:
-                    relax.set_steric_strength(sterics.eps0 * (k + 1) / n_ramp)
+                    r.set_steric_strength(sterics.eps0 * (k + 1) / n_ramp)
                 if interrupt_requested():
                     raise Interrupted(interrupt_requested(),
                                       f"{signal_name(interrupt_requested())} during the "
                                       f"zero-strain relaxation; rerun to start again")
-                fs, ext = relax.step()
+
+            def first_and_last(k, _t, sample):
                 if k == 0 or k == n_relax - 1:
-                    total = relax.stress_sample(fs, ext).sum(axis=(0, 1))
-                    sig.append(float(total[f_ax, 1]))
+                    sig.append(float(sample.sum(axis=(0, 1))[f_ax, 1]))
+
+            run_steps(relax, n_relax, first_and_last, before_step=ramp,
+                      progress_every=progress_interval)
             relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
             log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
                      "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
@@ -430,50 +415,49 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             rest_stress[:] = 0.0
             rest_stress[:, mech_index] = rest.stress_sample(fs, ext)
 
-        wall0 = last_ckpt = last_log = _time.perf_counter()
-        start_step = sim.step_count
+        wall0 = _time.perf_counter()
+        last_ckpt = [wall0]
         log.info("shear run %s: %d fibres, %d links, %d steps (dt = %g), direction %s, "
                  "gamma_0 = %g, from step %d", run_id, sim.n_fibres, net.n_links, n_steps,
-                 cfg.dt, cfg.direction, cfg.amplitude, start_step)
-        while sim.step_count < n_steps:
+                 cfg.dt, cfg.direction, cfg.amplitude, sim.step_count)
+
+        def honour_interrupt(s_):
             signum = interrupt_requested()
             if signum:
                 save_checkpoint()
-                raise Interrupted(signum, f"{signal_name(signum)} at step {sim.step_count}/"
+                raise Interrupted(signum, f"{signal_name(signum)} at step {s_.step_count}/"
                                           f"{n_steps}: checkpoint written to {str(ckpt)!r}; "
                                           f"rerun the same command to continue")
-            t0 = sim.time
-            try:
-                fibre_stress, ext = sim.step()
-            except FibreBlowUp as exc:
+
+        def record(k, tm, sample):
+            times[k] = tm
+            stress[k] = 0.0
+            stress[k][:, mech_index] = sample
+
+        def checkpoint_or_stop(s_, now):
+            if now - last_ckpt[0] > checkpoint_interval:
+                last_ckpt[0] = now
                 save_checkpoint()
-                exc.args = (f"{exc.args[0]}; the state before this step is in "
-                            f"{str(ckpt)!r}",)
-                log.error("blow-up at step %d; the state before it is kept in %s",
-                          sim.step_count, ckpt)
-                raise
-            if sim.step_count % steps_per_sample == 0:
-                k = sim.step_count // steps_per_sample - 1
-                times[k] = t0 + sim.stress_time_offset
-                stress[k] = 0.0
-                stress[k][:, mech_index] = sim.stress_sample(fibre_stress, ext)
-            now = _time.perf_counter()
-            if now - last_log > progress_interval:
-                last_log = now
-                rate = (sim.step_count - start_step) / (now - wall0)
-                log.info("step %d/%d  cycle %.2f/%g  %.1f steps/s  ETA %.0f s%s",
-                         sim.step_count, n_steps, sim.time * cfg.frequency, cfg.cycles, rate,
-                         (n_steps - sim.step_count) / rate,
-                         f"  PCG {sim.mean_solver_iterations:.1f} its/step"
-                         if sim.solver_solves else "")
-            if now - last_ckpt > checkpoint_interval:
-                last_ckpt = now
+            if stop_after_steps is not None and stop_after_steps <= s_.step_count < n_steps:
                 save_checkpoint()
-            if stop_after_steps is not None and sim.step_count >= stop_after_steps \
-                    and sim.step_count < n_steps:
-                save_checkpoint()
-                log.info("stopped after %d steps; checkpoint %s", sim.step_count, ckpt)
-                return None
+                log.info("stopped after %d steps; checkpoint %s", s_.step_count, ckpt)
+                return True
+            return False
+
+        try:
+            done = run_steps(sim, n_steps, record, sample_every=steps_per_sample,
+                             before_step=honour_interrupt, after_step=checkpoint_or_stop,
+                             progress_every=progress_interval,
+                             describe=lambda s_: f"cycle {s_.time * cfg.frequency:.2f}/"
+                                                 f"{cfg.cycles:g}")
+        except FibreBlowUp as exc:
+            save_checkpoint()
+            exc.args = (f"{exc.args[0]}; the state before this step is in {str(ckpt)!r}",)
+            log.error("blow-up at step %d; the state before it is kept in %s",
+                      sim.step_count, ckpt)
+            raise
+        if not done:
+            return None
 
         ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
                              network_path, rest_stress)
@@ -500,42 +484,36 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
     stress_lab = unrelabel_tensor(stress_solver, cfg.direction)
     total = stress_lab.sum(axis=(1, 2))
     rest_lab = unrelabel_tensor(rest_solver, cfg.direction)
-    f_ax = AXES.index(cfg.direction)
-    g_ax = (f_ax + 1) % 3
+    f_ax, g_ax = flow_gradient_axes(cfg.direction)
     strain = np.array([flow.strain(t) for t in times])
     rate = np.array([flow.strain_rate(t) for t in times])
-    xyz = list(AXES)
     ds = xr.Dataset(
         {
-            "strain": ("time", strain, {"long_name": "shear strain g(t)", "units": "1"}),
-            "strain_rate": ("time", rate, {"long_name": "shear rate dg/dt", "units": "1", "rate_scale": "f"}),
+            "strain": ("time", strain, dict(STRAIN_ATTRS)),
+            "strain_rate": ("time", rate, dict(STRAIN_RATE_ATTRS)),
             "stress": (("time", "group", "mechanism", "row", "col"), stress_lab,
-                       {"long_name": "network stress by subnetwork and mechanism, lab frame "
-                                     "(-1/V sum X F^T; solvent excluded; links between "
-                                     "subnetworks split half and half)", "units": "1", "stress_scale": "mu f"}),
+                       stress_attrs("network stress by subnetwork and mechanism, lab frame "
+                                    "(-1/V sum X F^T; solvent excluded; links between "
+                                    "subnetworks split half and half)")),
             "stress_total": (("time", "row", "col"), total,
-                             {"long_name": "total network stress, lab frame", "units": "1", "stress_scale": "mu f"}),
+                             stress_attrs("total network stress, lab frame")),
             "shear_stress": ("time", total[:, f_ax, g_ax],
-                             {"long_name": f"shear stress sigma_{AXES[f_ax]}{AXES[g_ax]} "
-                                           f"(flow, gradient)", "units": "1", "stress_scale": "mu f"}),
+                             stress_attrs(f"shear stress sigma_{AXES[f_ax]}{AXES[g_ax]} "
+                                          f"(flow, gradient)")),
             "stress_rest": (("group", "mechanism", "row", "col"), rest_lab,
-                            {"long_name": "prestress: network stress of the resting network "
-                                          "at the start of the shear (one step without flow; "
-                                          "after the zero-strain relaxation if any), lab frame",
-                             "units": "1", "stress_scale": "mu f"}),
+                            stress_attrs("prestress: network stress of the resting network "
+                                         "at the start of the shear (one step without flow; "
+                                         "after the zero-strain relaxation if any), lab frame")),
             "shear_stress_rest": ((), rest_lab.sum(axis=(0, 1))[f_ax, g_ax],
-                                  {"long_name": f"prestress sigma_{AXES[f_ax]}{AXES[g_ax]} "
-                                                f"(flow, gradient) of the resting network",
-                                   "units": "1", "stress_scale": "mu f"}),
+                                  stress_attrs(f"prestress sigma_{AXES[f_ax]}{AXES[g_ax]} "
+                                               f"(flow, gradient) of the resting network")),
             "final_positions": (("fibre", "node", "xyz"), unrelabel(sim.positions, cfg.direction),
-                                {"long_name": "fibre node positions at the end, lab frame, "
-                                              "unwrapped", "units": "1", "length_scale": "l"}),
+                                length_attrs("fibre node positions at the end, lab frame, "
+                                             "unwrapped")),
         },
-        coords={"time": ("time", times, {"long_name": "time at which the step's stress applies "
-                                                      "(midpoint; end of step for bdf2)",
-                                         "units": "1", "time_scale": "1/f"}),
+        coords={"time": ("time", times, dict(TIME_ATTRS)),
                 "group": np.arange(stress_lab.shape[1]), "mechanism": list(SHEAR_MECHANISMS),
-                "row": xyz, "col": xyz, "xyz": xyz},
+                "row": XYZ, "col": XYZ, "xyz": XYZ},
     )
     cfg_dict = asdict(cfg)
     ds.attrs.update(provenance(config=cfg_dict, seed=net.attrs.get("seed")))
