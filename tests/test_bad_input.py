@@ -6,7 +6,6 @@ file is left behind."""
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import xarray as xr
 
 import fibrenet
 from fibrenet import cli
-from fibrenet.networks.network import Network, random_network
+from fibrenet.networks.network import random_network
 
 N_TANGENT = 8
 

@@ -7,7 +7,7 @@ import fibrenet
 import fibrenet.core.timestep
 import fibrenet.dynamics.coupled_solve as coupled_solve
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
-from fibrenet.core.coupled import PRECONDITIONER_MODES, _coupled_matvec, pcg
+from fibrenet.core.coupled import PRECONDITIONER_MODES, coupled_matvec, pcg
 from fibrenet.networks.network import random_network
 
 A = 0.008
@@ -51,7 +51,7 @@ def system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        _coupled_matvec(Am, fib, hess, J, e, dt, es, ends, g, y)
+        coupled_matvec(Am, fib, hess, J, e, dt, es, ends, g, y)
         K[:, col] = y.ravel()
     return dict(sim=sim, A=Am, fib=fib, hess=hess, J=J, es=es, ends=ends, rhs=rhs, dt=dt,
                 P=cap["args"][8], V=sim._V.copy(), K=K)

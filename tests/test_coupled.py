@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import fibrenet
-from fibrenet.core.coupled import _coupled_matvec
+from fibrenet.core.coupled import coupled_matvec
 from fibrenet.networks.network import random_network
 
 X2 = fibrenet.straight_fibres([[0, 0, 0], [0.3, 0.55, 0.1]], [[1, 0.2, 0], [0.1, 1, 0.3]],
@@ -45,7 +45,9 @@ def test_pcg_solves_the_coupled_system():
                               link_scheme="implicit", flow=fibrenet.OscillatoryShear(1.0),
                               solver_rtol=1e-12)
     sim.step()
-    nf, na = sim._rhs.shape
+    system = sim.coupled_system()
+    nf, na = system["rhs"].shape
+    assert system["coupling_dt"] == sim.dt          # backward Euler: theta h = dt
     lk = sim.links
     # dense matrix of the coupled operator, column by column
     M = np.zeros((nf * na, nf * na))
@@ -54,13 +56,14 @@ def test_pcg_solves_the_coupled_system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        _coupled_matvec(sim._A, lk.fibres, sim._hess, sim._J, e, sim.dt, sim._end_start,
-                        sim._ends, np.empty((lk.fibres.shape[0], 3)), y)
+        coupled_matvec(system["A"], system["fibres"], system["hess"], system["J"], e,
+                       system["coupling_dt"], system["end_start"], system["ends"],
+                       np.empty((lk.fibres.shape[0], 3)), y)
         M[:, col] = y.ravel()
     assert np.abs(M - M.T).max() < 1e-10 * np.abs(M).max()
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0
-    direct = np.linalg.solve(M, sim._rhs.ravel())
-    assert np.abs(direct - sim._alpha.ravel()).max() < 1e-8 * np.abs(direct).max()
+    direct = np.linalg.solve(M, system["rhs"].ravel())
+    assert np.abs(direct - system["alpha"].ravel()).max() < 1e-8 * np.abs(direct).max()
     assert 0 < sim.mean_solver_iterations < 100
 
 

@@ -108,13 +108,13 @@ def test_non_spd_mobility_is_clamped_in_the_step():
     sims = []
     for fused in (False, True):   # the split kernels store the factor; the fused one not
         sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
-        sim._fused_step = fused
+        sim.fused_kernel = fused
         sim.step()
         assert sim.clamped_total == np.sum(lam < CLAMP_FLOOR * lam.max())
         assert np.isfinite(sim.positions).all()
         sims.append(sim)
     clamped = V @ np.diag(np.maximum(lam, CLAMP_FLOOR * lam.max())) @ V.T
-    L = sims[0]._LG[0]
+    L = sims[0].galerkin_factors[0]
     assert np.abs(L @ L.T - clamped).max() < 1e-10 * np.abs(clamped).max()
     # fused and split steps agree to the bit: checked in a fresh process by
     # test_dynamics.test_fused_step_is_bitwise_the_split_step
@@ -131,7 +131,7 @@ def _clamped_fused_matches_split():
     sims = []
     for fused in (False, True):
         sim = fibrenet.Simulation(X[None], radius=0.05, bending_stiffness=1.0, dt=1e-3)
-        sim._fused_step = fused
+        sim.fused_kernel = fused
         sim.step()
         sims.append(sim)
     assert np.array_equal(sims[0].positions, sims[1].positions)

@@ -208,14 +208,14 @@ def _fused_matches_split(time_scheme):
                                   box=1.2, link_scheme="explicit", external_force=push,
                                   flow=fibrenet.OscillatoryShear(0.5),
                                   time_scheme=time_scheme)
-        sim._fused_step = fused
+        sim.fused_kernel = fused
         out = [sim.step() for _ in range(15)]
         return sim, out
 
     (a, out_a), (b, out_b) = run(True), run(False)
     assert np.array_equal(a.positions, b.positions)
     assert np.array_equal(a.last_forces, b.last_forces)
-    assert np.array_equal(a._tension, b._tension)
+    assert np.array_equal(a.tension, b.tension)
     for (sa, oa), (sb, ob) in zip(out_a, out_b):
         assert np.array_equal(sa, sb) and np.array_equal(oa, ob)
     assert np.abs(a.positions - net.positions).max() > 1e-4   # it moved

@@ -48,7 +48,7 @@ def test_a_pulled_fibre_straightens_at_any_dt(scheme):
         # the fibre carries the applied tension, uniform (no drag along x at rest);
         # T_k is the tension at tangent node k times its quadrature weight
         w = discretisation(N, 3, 1.0).w_tangent
-        assert np.allclose(sim._tension[0] / w, tension, rtol=1e-6), sim._tension[0] / w
+        assert np.allclose(sim.tension[0] / w, tension, rtol=1e-6), sim.tension[0] / w
 
 
 def test_explicit_tension_is_unstable_which_is_why_it_is_implicit():

@@ -104,7 +104,7 @@ def _link_site_forces(link_fibres, hess, J, x, g):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, y):
+def coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, y):
     """y = A x + dt sum_l B_l^T h_l B_l x.
 
     The link forces g (nl, 3, scratch) first, parallel over links; then per
@@ -219,7 +219,7 @@ def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coar
         restrict(Z, r, wc)
     else:
         nf, na = r.shape
-        _coupled_matvec(A, link_fibres, hess, J, z, dt, end_start, ends, g, t)
+        coupled_matvec(A, link_fibres, hess, J, z, dt, end_start, ends, g, t)
         for f in range(nf):
             for c in range(na):
                 t[f, c] = r[f, c] - t[f, c]
@@ -252,7 +252,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
     wc = np.empty(nc)
     xc = np.empty(nc)
     sc = np.empty(nc)
-    _coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
+    coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
     for f in range(nf):
         for c in range(na):
             r[f, c] = rhs[f, c] - q[f, c]
@@ -270,7 +270,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
                      coarse[6], coarse[7], wc, xc, sc)
         t[:, :] = 0.0
         prolong_add(Z, xc, t)
-        _coupled_matvec(A, link_fibres, hess, J, t, dt, end_start, ends, g, q)
+        coupled_matvec(A, link_fibres, hess, J, t, dt, end_start, ends, g, q)
         for f in range(nf):
             for c in range(na):
                 x[f, c] += t[f, c]
@@ -284,7 +284,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
     it = 0
     while it < max_iter:
         it += 1
-        _coupled_matvec(A, link_fibres, hess, J, p, dt, end_start, ends, g, q)
+        coupled_matvec(A, link_fibres, hess, J, p, dt, end_start, ends, g, q)
         pq = _dot(p, q)
         if not pq > 0.0:
             return -it, res

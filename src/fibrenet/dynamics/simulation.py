@@ -221,9 +221,10 @@ class Simulation:
         self.time_scheme = time_scheme
         self.theta = float(theta)
         self.implicit_tension = bool(implicit_tension)
-        # one-pass kernel for independent fibres; False forces the three-kernel
-        # path (the equivalence test compares the two)
-        self._fused_step = True
+        #: independent fibres take the one-pass kernel; False forces the
+        #: three-kernel path (bitwise the same; the tests compare the two)
+        self.fused_kernel = True
+        self._coupling_dt = math.nan     # theta h of the last coupled solve
         self._tau_prev = None
         self._xmp_prev = None
         #: the coupled solve of implicit links and contacts, and its kept state
@@ -363,6 +364,36 @@ class Simulation:
     def strain(self) -> float:
         return self.flow.strain(self.time)
 
+    @property
+    def tension(self) -> np.ndarray:
+        """Fibre tension times quadrature weight at each tangent node, (n_fibres, N),
+        from the last step's constraint forces (what the implicit tension
+        stiffness of the next step uses)."""
+        return self._tension.copy()
+
+    @property
+    def galerkin_factors(self) -> np.ndarray:
+        """Cholesky factors of each fibre's Galerkin mobility G (eigenvalues
+        clamped), (n_fibres, 3(N+1), 3(N+1)), from the last step that took the
+        three-kernel path (zeros before)."""
+        return self._LG.copy()
+
+    def coupled_system(self) -> dict:
+        """The coupled implicit system of the last step with implicit links (and
+        no contacts), for inspection: ``A`` and ``rhs`` (the per-fibre blocks
+        and right-hand sides), ``fibres``, ``hess``, ``J`` (the links' fibre
+        pairs, Hessian blocks, site Jacobians), ``end_start``, ``ends`` (the
+        links by fibre), ``coupling_dt`` and the solution ``alpha``: the
+        arguments of `fibrenet.core.coupled.coupled_matvec`."""
+        if (not (self._n_links and self.link_scheme == "implicit") or self.solver.solves == 0
+                or self.last_contact_count):
+            raise ValueError("coupled_system: the last step had no implicit links, or had "
+                             "steric contacts")
+        return {"A": self._A.copy(), "rhs": self._rhs.copy(), "fibres": self.links.fibres,
+                "hess": self._hess.copy(), "J": self._J.copy(), "end_start": self._end_start,
+                "ends": self._ends, "coupling_dt": self._coupling_dt,
+                "alpha": self._alpha.copy()}
+
     def arc_lengths(self) -> np.ndarray:
         """Discrete arc length of each fibre: Fejer quadrature of |tau_k|."""
         return np.linalg.norm(self.tau, axis=2) @ self.disc.w_tangent
@@ -495,7 +526,7 @@ class Simulation:
                                                   self.flow.strain(t_t), forces, other)
         self._status[:] = 0
         u_extra = self._zero_force if self.extra_velocity is None else self.extra_velocity
-        if not implicit and contact is None and self._fused_step:
+        if not implicit and contact is None and self.fused_kernel:
             # independent fibres: the whole step in one pass (fused kernel,
             # bitwise the same as the split kernels below)
             step_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
@@ -599,6 +630,7 @@ class Simulation:
                 site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J_all)
             else:
                 point_jacobians(fibres_all, pairs[0], self._V, self.n_tangent, J_all)
+            self._coupling_dt = theta * h
             self.solver.solve(self._A, self._rhs, self._V, self._alpha, fibres_all, hess_all,
                               J_all, end_start, ends, theta * h, self.step_count, t0)
             force_impl = np.zeros_like(self._zero_force)
