@@ -56,7 +56,7 @@ def smoke(tmp_path_factory):
     for name in ["figures"]:
         shutil.copytree(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)
     for name in ["analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
-                 "analysis/design.py",
+                 "analysis/series.py", "analysis/analyse.py", "analysis/design.py",
                  "analysis/variance.py", "analysis/findings.py", "units.py"]:
         (d / "src" / "fibrenet" / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / "src" / "fibrenet" / name, d / "src" / "fibrenet" / name)

@@ -111,7 +111,7 @@ rule calibration_analyse:
     input:
         runs=f"{CAL_OUT}/{{point}}/runs.nc",
         code=source_files("analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
-                              "analysis/design.py",
+                              "analysis/series.py", "analysis/analyse.py", "analysis/design.py",
                               "analysis/variance.py", "units.py"),
     output:
         analysis=f"{CAL_OUT}/{{point}}/analysis.nc",

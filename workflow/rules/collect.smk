@@ -38,7 +38,7 @@ for _suffix, (_prefix, _runs) in RUN_SETS.items():
             runs=f"{_prefix}runs.nc",
             # the analysis code: editing it reruns the analysis (and the figures)
             code=source_files("analysis/collect.py", "analysis/rheology.py", "analysis/signatures.py",
-                              "analysis/design.py",
+                              "analysis/series.py", "analysis/analyse.py", "analysis/design.py",
                               "analysis/variance.py", "units.py"),
         output:
             analysis=f"{_prefix}analysis.nc",

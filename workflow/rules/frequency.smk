@@ -85,7 +85,8 @@ rule frequency_shear:
 rule frequency_analyse:
     input:
         runs=FREQ_RUNS,
-        code=source_files("analysis/frequency.py", "analysis/rheology.py", "units.py"),
+        code=source_files("analysis/frequency.py", "analysis/rheology.py", "analysis/series.py",
+                          "units.py"),
     output:
         f"{FREQ_OUT}/frequency.nc",
     params:

@@ -1,8 +1,9 @@
 """Analysis of shear runs: rheology of a stress series, the paper's signatures,
 collection, the design, variance, findings, frequency.
 
-The rheology and signature functions (``fibrenet.analysis.rheology``,
-``fibrenet.analysis.signatures``) are re-exported here,
+The rheology and signature functions (``fibrenet.analysis.rheology``, with
+``analyse_run`` and ``hypothesised_double`` of ``fibrenet.analysis.analyse``,
+and ``fibrenet.analysis.signatures``) are re-exported here,
 so ``from fibrenet.analysis import fourier_coefficients`` works; the other
 modules are imported by name (``fibrenet.analysis.collect`` ...).
 """

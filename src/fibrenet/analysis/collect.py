@@ -5,7 +5,7 @@ dataset with dims (variant, amplitude, direction, seed, time, ...), the
 stress rotated into the flow / gradient / vorticity frame of each run so
 that runs in x, y and z are directly comparable, and the initial networks.
 ``analyse_collection`` adds the paper's "hypothesised" double networks and
-applies ``fibrenet.analysis.rheology`` to every run.  Both datasets carry, per run,
+applies ``fibrenet.analysis.analyse.analyse_run`` to every run.  Both datasets carry, per run,
 what it came from (run id, code revision, EI per subnetwork, dt, time and
 link schemes, N, sterics) and a ``kind`` per variant (``run`` or
 ``hypothesised``); ``metrics_table`` turns them into one row per run.
@@ -23,7 +23,7 @@ import pandas as pd
 import xarray as xr
 
 from .design import superpositions
-from .rheology import analyse_run, hypothesised_double
+from .analyse import analyse_run, hypothesised_double
 from .signatures import normal_stress_harmonics, signature_metrics, subnetwork_signatures
 from ..networks.connectivity import connectivity
 from ..provenance import provenance

@@ -6,7 +6,7 @@ the same bending stiffness EI in every subnetwork, a *double* network
 different ones.  The paper's *hypothesised* network of a double network with
 EI = (E_0, E_1) is half the sum of the stresses of the single networks with
 EI = (E_0, E_0) and (E_1, E_1), on the same seed, direction and amplitude
-(`fibrenet.analysis.rheology.hypothesised_double`); it exists when both
+(`fibrenet.analysis.analyse.hypothesised_double`); it exists when both
 single networks were run.  Its name is the double network's with
 ``double_`` replaced by ``hypothesised_`` (``hypothesised_`` prefixed when
 the name does not start with ``double_``).

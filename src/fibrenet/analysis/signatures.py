@@ -15,8 +15,9 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
-from .rheology import (NORMALISED, STRESS_UNIT, as_time_last, fourier_coefficients,
-                       positive_scalar, samples_per_cycle, stress_tensor_input)
+from .rheology import fourier_coefficients
+from .series import (NORMALISED, STRESS_UNIT, as_time_last, positive_scalar, samples_per_cycle,
+                     stress_tensor_input)
 
 __all__ = [
     "ExtremumCounts",

@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from ..analysis import rheology
+from ..analysis import analyse, rheology
 # hypothesised_name: for the figure modules (st.hypothesised_name)
 from ..analysis.design import (hypothesised_name, measured_variants,  # noqa: F401
                                single_and_double, superpositions)
@@ -194,7 +194,7 @@ def hypothesised_stress(runs, double, amplitude, direction, seed):
     parts = [shear_stress(runs, v, amplitude, direction, seed) for v in names]
     if any(p is None for p in parts):
         return None
-    return rheology.hypothesised_double(*parts)
+    return analyse.hypothesised_double(*parts)
 
 
 # --------------------------------------------------------------------------
