@@ -5,7 +5,7 @@ at the step's target time t_n + theta dt (theta = 1 backward Euler, 1/2
 Crank-Nicolson) is linearised about the assembly configuration r_a (X^n for
 backward Euler, the extrapolated midpoint for Crank-Nicolson) with the
 positive-semidefinite part ``h_l`` of its Hessian there
-(``links.link_hessian_blocks_into``, ``links.linearised_link_forces_into``),
+(``link_kernels.link_hessian_blocks_into``, ``link_kernels.linearised_link_forces_into``),
 
     f_l ~ f_l(r_a) - h_l (r_t - r_a) - h_l dr_l,
     r_t = r_l(X^n, g(t_n + theta dt)),   dr_l = theta dt (J_li alpha_i - J_lj alpha_j),

@@ -7,7 +7,7 @@ Procedure (``generate_network``)
 2. Time loop, step dt:
 
    * link forces of the current doubly bound links (explicit springs,
-     ``core.links.link_forces_into``, zero strain);
+     ``core.link_kernels.link_forces_into``, zero strain);
    * one Brownian step of all fibres (:class:`fibrenet.dynamics.brownian.BrownianFibres`)
      with those forces;
    * the linker kinetics advanced exactly over dt
@@ -63,7 +63,7 @@ import numpy as np
 
 from ..dynamics.brownian import BrownianFibres
 from ..core.chebyshev import discretisation
-from ..core.links import link_forces_into
+from ..core.link_kernels import link_forces_into
 from ..core.sterics import steric_forces
 from .kinetics import (WINDOW_RULES, LinkerKinetics, OneLinkPerPairKinetics,
                        OneLinkPerSiteKinetics, SiteCapacityKinetics)
