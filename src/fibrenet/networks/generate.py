@@ -44,18 +44,17 @@ Output: one netCDF file, written atomically: the network (:meth:`Network.save`)
 with provenance and the summary in its attributes, and the history in its
 group ``history`` (:func:`read_history`).  Long constructions checkpoint
 (every ``checkpoint_interval`` wall seconds and on SIGTERM/SIGINT) and resume
-bitwise.
+bitwise (the checkpoint files: :mod:`fibrenet.networks.checkpoint`).  The
+placement of step 1 with ``initial_clearance > 0`` is
+:func:`fibrenet.networks.placement.clear_placement`.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import math
 import numbers
 import os
-import pickle
 import time as _time
 from dataclasses import asdict, dataclass
 
@@ -73,10 +72,11 @@ SITE_MODELS = {"one_link_per_site": OneLinkPerSiteKinetics,
                "one_link_per_pair": OneLinkPerPairKinetics, "exclusive": LinkerKinetics,
                "site_capacity": SiteCapacityKinetics}
 from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
-from ..io import atomic_path, prepare_output
+from ..io import prepare_output
 from .network import Network
+from .checkpoint import construction_id, read_checkpoint, write_checkpoint
 from .percolation import percolation
-from ..provenance import code_version
+from .placement import clear_placement, segment_distances
 from ..units import scaled
 from ..dynamics.simulation import Mobility, straight_fibres
 
@@ -198,8 +198,6 @@ class GenerateConfig:
 
 #: netCDF group of the network file that holds the construction history
 HISTORY_GROUP = "history"
-#: first bytes of a construction checkpoint (a pickle follows)
-CHECKPOINT_MAGIC = b"fibrenet-generate-checkpoint 1\n"
 
 
 def read_history(path):
@@ -209,53 +207,6 @@ def read_history(path):
 
     with xr.open_dataset(path, group=HISTORY_GROUP, engine="netcdf4") as ds:
         return ds.load()
-
-
-def _run_id(cfg, seed) -> str:
-    blob = json.dumps({"config": asdict(cfg), "seed": int(seed)}, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
-
-
-def _save_checkpoint(path, run_id, state) -> None:
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(CHECKPOINT_MAGIC)
-            pickle.dump({"run_id": run_id, **code_version(), "state": state}, fh,
-                        protocol=pickle.HIGHEST_PROTOCOL)
-
-
-def _load_checkpoint(path, run_id, force_resume):
-    """The saved loop state if ``path`` is this construction's checkpoint, else None.
-
-    A file that does not start with `CHECKPOINT_MAGIC` is refused and left
-    alone; a checkpoint of other fibrenet code is refused unless
-    ``force_resume``.  The payload is a pickle: load only checkpoints this
-    program wrote.
-    """
-    with open(path, "rb") as fh:
-        head = fh.read(len(CHECKPOINT_MAGIC))
-        if head != CHECKPOINT_MAGIC:
-            raise ValueError(f"checkpoint: {str(path)!r} exists but is not a fibrenet "
-                             f"generate checkpoint; refusing to overwrite it: move it away or "
-                             f"name another --checkpoint")
-        try:
-            data = pickle.load(fh)
-        except Exception as exc:
-            raise ValueError(f"checkpoint: {str(path)!r} is damaged ({type(exc).__name__}: "
-                             f"{exc}); delete it to start again") from None
-    if data.get("run_id") != run_id:
-        log.warning("checkpoint %s belongs to another construction; it will be replaced", path)
-        return None
-    here = code_version()
-    if data.get("source_hash") != here["source_hash"]:
-        msg = (f"checkpoint {str(path)!r} was written by other fibrenet code (revision "
-               f"{data.get('git_revision')}, sources {data.get('source_hash')}; running "
-               f"{here['git_revision']}, {here['source_hash']})")
-        if not force_resume:
-            raise ValueError(f"checkpoint: {msg}; delete it to start again, or pass "
-                             f"--force-resume")
-        log.warning("%s; resuming anyway (force_resume)", msg)
-    return data["state"]
 
 
 def _steady(times, doubles, ree, cfg):
@@ -274,66 +225,6 @@ def _steady(times, doubles, ree, cfg):
     links_ok = abs(d2 - d1) <= max(1.0, cfg.tolerance * 0.5 * (d1 + d2))
     ree_ok = abs(r2 - r1) <= cfg.tolerance * 0.5 * (r1 + r2)
     return bool(links_ok and ree_ok)
-
-
-def segment_distances(a0, a1, b0, b1):
-    """Closest distance between segments [a0, a1] and [b0, b1] (broadcast over
-    leading axes; the clamped closest-point solution, exact for parallel and
-    degenerate segments too)."""
-    u = a1 - a0
-    v = b1 - b0
-    w = a0 - b0
-    a = np.einsum("...i,...i", u, u)
-    b = np.einsum("...i,...i", u, v)
-    c = np.einsum("...i,...i", v, v)
-    d = np.einsum("...i,...i", u, w)
-    e = np.einsum("...i,...i", v, w)
-    den = a * c - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # parallel segments: any s will do, take 0; segment b a point: s for it
-        sc = np.where(den > 1e-14 * a * c, (b * e - c * d) / den, 0.0)
-        sc = np.where(c > 0, sc, np.where(a > 0, -d / np.where(a > 0, a, 1.0), 0.0))
-    sc = np.clip(sc, 0.0, 1.0)
-    # best t for that s; where t had to be clamped, the best s for that t
-    # (Ericson, Real-Time Collision Detection, 5.1.9)
-    t_free = np.where(c > 0, (b * sc + e) / np.where(c > 0, c, 1.0), 0.0)
-    tc = np.clip(t_free, 0.0, 1.0)
-    s_for_t = np.clip(np.where(a > 0, (b * tc - d) / np.where(a > 0, a, 1.0), 0.0), 0.0, 1.0)
-    sc = np.where(t_free == tc, sc, s_for_t)
-    diff = w + sc[..., None] * u - tc[..., None] * v
-    return np.linalg.norm(diff, axis=-1)
-
-
-def clear_placement(n_fibres, box, length, clearance, rng, max_tries=10000):
-    """Straight fibres placed one by one, uniform midpoints and isotropic
-    directions, rejecting a candidate that comes within ``clearance`` of a
-    placed fibre or any periodic image (random sequential addition).
-
-    Returns (midpoints (n, 3), unit directions (n, 3)).  Raises ValueError if
-    a fibre cannot be placed in ``max_tries`` candidates (too dense).
-    """
-    mids = np.empty((n_fibres, 3))
-    dirs = np.empty((n_fibres, 3))
-    shifts = box * np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1],
-                                        indexing="ij")).reshape(3, -1).T     # (27, 3)
-    for i in range(n_fibres):
-        for _ in range(max_tries):
-            m = rng.uniform(0.0, box, 3)
-            d = rng.standard_normal(3)
-            d /= np.linalg.norm(d)
-            if i == 0:
-                break
-            a0, a1 = m - 0.5 * length * d, m + 0.5 * length * d
-            # every placed fibre, every image of it
-            b0 = (mids[:i] - 0.5 * length * dirs[:i])[:, None, :] + shifts[None]
-            b1 = (mids[:i] + 0.5 * length * dirs[:i])[:, None, :] + shifts[None]
-            if segment_distances(a0, a1, b0, b1).min() >= clearance:
-                break
-        else:
-            raise ValueError(f"initial_clearance: could not place fibre {i} of {n_fibres} "
-                             f"{clearance} clear of the others in {max_tries} tries")
-        mids[i], dirs[i] = m, d
-    return mids, dirs
 
 
 def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: float = 30.0,
@@ -390,8 +281,8 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         prepare_output(ckpt, "checkpoint", inputs=[("out", out)])
     elif checkpoint_path is not None:
         ckpt = os.fspath(prepare_output(checkpoint_path, "checkpoint"))
-    run_id = _run_id(cfg, seed)
-    saved = (_load_checkpoint(ckpt, run_id, force_resume)
+    run_id = construction_id(cfg, seed)
+    saved = (read_checkpoint(ckpt, run_id, force_resume)
              if ckpt is not None and os.path.exists(ckpt) else None)
     ss = np.random.SeedSequence(int(seed))
     s_init, s_noise, s_kin = ss.spawn(3)
@@ -440,7 +331,7 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
 
     def save_checkpoint():
         if ckpt is not None:
-            _save_checkpoint(ckpt, run_id, {"bf": bf, "kin": kin, "hist": hist, "step": step,
+            write_checkpoint(ckpt, run_id, {"bf": bf, "kin": kin, "hist": hist, "step": step,
                                             "closest": closest, "closest_all": closest_all})
 
     wall0 = last = last_ckpt = _time.perf_counter()
