@@ -58,7 +58,7 @@ def _shear(args) -> int:
 
 def _random_network(args) -> int:
     from .io import prepare_output
-    from .networks.network import random_network
+    from .networks.random import random_network
     from .provenance import provenance
 
     prepare_output(args.out)

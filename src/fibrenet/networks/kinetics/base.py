@@ -52,7 +52,7 @@ Limitations
 -----------
 The candidate pairs (and their rates) are found at construction and, as the
 fibres move, by `update_sites` (a Verlet list), with a periodic k-d tree
-(``scipy.spatial.cKDTree``, as :func:`fibrenet.networks.network.random_network` does)
+(``scipy.spatial.cKDTree``, as :func:`fibrenet.networks.random.random_network` does)
 at zero strain (construction does not shear), and every doubly bound link is
 reported with the minimum-image shift of its two sites.  The
 per-event cost is ``O(n_sites + n_candidate_pairs)`` (propensities recomputed
