@@ -19,9 +19,11 @@ Modules, one job each:
 ``base``
     The exclusive model :class:`LinkerKinetics` (its reactions, the
     simulation by Gillespie's direct method and its random-number order, the
-    candidate search shared by all models), the site states, input
-    validation, and the one event loop (``KernelKinetics``) and the shared
-    kernels of the three models below.
+    candidate search shared by all models), the site states and input
+    validation.
+``kernel``
+    The one event loop (``KernelKinetics``) and the shared kernels of the
+    three models below.
 ``one_link_per_site``
     :class:`OneLinkPerSiteKinetics` and its kernel.
 ``one_link_per_pair``

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from ...core.periodic import minimum_image
-from .base import U_PER_EVENT, KernelKinetics, exchange_dangling
+from .kernel import U_PER_EVENT, KernelKinetics, exchange_dangling
 
 __all__ = ["OneLinkPerPairKinetics"]
 

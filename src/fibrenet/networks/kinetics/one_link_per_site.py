@@ -11,7 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .base import DOUBLE, EMPTY, SINGLE, U_PER_EVENT, KernelKinetics, exchange_dangling
+from .base import DOUBLE, EMPTY, SINGLE
+from .kernel import U_PER_EVENT, KernelKinetics, exchange_dangling
 
 __all__ = ["OneLinkPerSiteKinetics"]
 

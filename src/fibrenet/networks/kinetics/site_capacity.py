@@ -15,7 +15,8 @@ import numpy as np
 from numba import njit
 
 from ...core.periodic import minimum_image
-from .base import DOUBLE, EMPTY, SINGLE, U_PER_EVENT, KernelKinetics, nonneg, pick_dangling
+from .base import DOUBLE, EMPTY, SINGLE, nonneg
+from .kernel import U_PER_EVENT, KernelKinetics, pick_dangling
 
 __all__ = ["SiteCapacityKinetics", "binding_range", "site_capacity", "WINDOW_RULES",
            "UNCAPPED_CAPACITY"]
