@@ -26,7 +26,7 @@ from scipy.interpolate import CubicSpline
 import fibrenet
 from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.networks.generate import GenerateConfig, generate_network
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.dynamics.simulation import FibreBlowUp, Mobility, Simulation
 
 

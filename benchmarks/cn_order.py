@@ -25,7 +25,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 import fibrenet
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 
 
 def run(net, dt, links, time_scheme, amplitude, cycles):

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.shear import ShearConfig, run_shear
 from fibrenet.dynamics.simulation import FibreBlowUp
 

@@ -36,7 +36,7 @@ import numpy as np
 import xarray as xr
 
 from fibrenet.analysis.rheology import fourier_coefficients
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.shear import ShearConfig, run_shear
 from fibrenet.dynamics.simulation import FibreBlowUp
 

@@ -35,7 +35,7 @@ from fibrenet.core.links import link_forces
 from fibrenet.core.sterics import StericPairList
 from fibrenet.core.sterics import steric_forces
 from fibrenet.dynamics.flow import OscillatoryShear
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.dynamics.simulation import Simulation, Sterics
 
 

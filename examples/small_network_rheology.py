@@ -17,8 +17,8 @@ import sys
 import numpy as np
 
 import fibrenet
-from fibrenet.analysis.rheology import analyse_run
-from fibrenet.networks.network import random_network
+from fibrenet.analysis.analyse import analyse_run
+from fibrenet.networks.random import random_network
 
 net = random_network(12, box=1.0, n_tangent=8, radius=0.02, link_cutoff=0.3, seed=1)
 links_per_fibre = np.bincount(net.link_fibres.ravel(), minlength=net.n_fibres)

@@ -1,13 +1,13 @@
-"""Tests of fibrenet.analysis.rheology on synthetic signals with known harmonics."""
+"""Tests of fibrenet.analysis.rheology and fibrenet.analysis.analyse on synthetic
+signals with known harmonics."""
 
 import numpy as np
 import pytest
 import xarray as xr
 
+from fibrenet.analysis.analyse import analyse_run, hypothesised_double
 from fibrenet.analysis.rheology import (
-    analyse_run,
     fourier_coefficients,
-    hypothesised_double,
     laos_metrics,
     lissajous,
     normal_stress_differences,

@@ -97,7 +97,7 @@ def test_volume_defaults_to_the_box_volume():
     of the stress sums, so the two differ by the summation round-off, below
     (terms per sum ~ 100) x eps x max|sigma| < 1e-12 max|sigma|."""
     box = 1.5
-    from fibrenet.networks.network import random_network
+    from fibrenet.networks.random import random_network
 
     net = random_network(6, box=box, n_tangent=6, seed=3, link_cutoff=0.3)
     assert net.n_links > 0

@@ -15,7 +15,7 @@ import xarray as xr
 
 import fibrenet
 from fibrenet import cli
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 
 N_TANGENT = 8
 

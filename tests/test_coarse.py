@@ -8,7 +8,7 @@ import fibrenet.core.timestep
 import fibrenet.dynamics.coupled_solve as coupled_solve
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
 from fibrenet.core.coupled import PRECONDITIONER_MODES, coupled_matvec, pcg
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 
 A = 0.008
 

@@ -7,7 +7,7 @@ import xarray as xr
 
 from fibrenet.cli import main
 from fibrenet.analysis.collect import analyse_collection, collect_runs
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.shear import ShearConfig, run_shear
 
 

@@ -6,7 +6,7 @@ import pytest
 
 import fibrenet
 from fibrenet.core.coupled import coupled_matvec
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 
 X2 = fibrenet.straight_fibres([[0, 0, 0], [0.3, 0.55, 0.1]], [[1, 0.2, 0], [0.1, 1, 0.3]],
                               n_tangent=8)
@@ -229,3 +229,29 @@ def test_bdf2_converges_on_a_brownian_built_network(tmp_path):
 
     fine = run(1e-4)
     assert np.abs(run(2e-4) - fine).max() < 2e-3
+
+
+def test_total_nodal_force_balances():
+    """Links and contacts are internal forces: summed over every node of the
+    network, the external force of the last step vanishes (the linearised
+    implicit forces included), and on each fibre the constraint and bending
+    forces sum to zero (K^T Lambda = 0 contains the midpoint translation;
+    bending annihilates translations).  The constraint balance holds to the
+    coupled solve's residual, so the solve runs at rtol 1e-12; bounds: round-off
+    of the sums, 1e-10 (external) and 1e-9 (per fibre, times the node count)
+    relative to the largest force."""
+    net = random_network(30, box=1.5, n_tangent=8, seed=3, link_cutoff=0.2)
+    sim = fibrenet.Simulation(net.positions, radius=0.008, bending_stiffness=3.0, dt=1e-3,
+                              links=net.links, crosslink_stiffness=800.0, box=1.5,
+                              link_scheme="implicit", flow=fibrenet.OscillatoryShear(1.0),
+                              sterics=fibrenet.Sterics(10.0), time_scheme="bdf2",
+                              solver_rtol=1e-12)
+    for _ in range(3):
+        sim.step()
+    assert sim.last_contact_count > 0
+    ext = sim.last_external_force
+    scale = np.abs(ext).max()
+    assert scale > 1.0
+    assert np.abs(ext.sum(axis=(0, 1))).max() < 1e-10 * scale * ext.shape[0]
+    internal = sim.last_forces.sum(axis=2)            # (nf, 2, 3) per fibre and mechanism
+    assert np.abs(internal).max() < 1e-9 * np.abs(sim.last_forces).max() * ext.shape[1]

@@ -193,7 +193,7 @@ def test_fused_step_is_bitwise_the_split_step(tmp_path):
 
 
 def _fused_matches_split(time_scheme):
-    from fibrenet.networks.network import random_network
+    from fibrenet.networks.random import random_network
 
     net = random_network(24, box=1.2, n_tangent=8, seed=7, link_cutoff=0.15)
     assert net.n_links > 5

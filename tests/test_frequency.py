@@ -221,7 +221,7 @@ def test_figure_draws_negative_and_missing_values(tmp_path):
 def test_real_run_files_at_two_frequencies(tmp_path):
     """Runs of `fibrenet shear --frequency` (a tiny network, 1.2 cycles) are
     read as they are written: one sample per 1/(f M), labels from the file."""
-    from fibrenet.networks.network import random_network
+    from fibrenet.networks.random import random_network
 
     net = random_network(4, n_tangent=6, seed=2, link_cutoff=0.3)
     net.attrs["seed"] = 5

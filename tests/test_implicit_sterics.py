@@ -7,7 +7,7 @@ import pytest
 import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import steric_forces, steric_grid
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.dynamics.simulation import FibreBlowUp
 
 from naive import steric_contact_sums

@@ -18,7 +18,7 @@ import xarray as xr
 
 from fibrenet.networks.generate import GenerateConfig, generate_network
 from fibrenet.io import atomic_path, remove_stale_temporaries
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.shear import ShearConfig, run_shear
 from fibrenet.dynamics.simulation import FibreBlowUp, Simulation
 

@@ -7,7 +7,8 @@ import pytest
 import xarray as xr
 
 from fibrenet.core.links import link_forces, link_vectors
-from fibrenet.networks.network import FORMAT_NAME, FORMAT_VERSION, Network, random_network
+from fibrenet.networks.network import FORMAT_NAME, FORMAT_VERSION, Network
+from fibrenet.networks.random import random_network
 
 FIELDS = ("positions", "groups", "link_fibres", "link_sites", "link_shifts", "rest_lengths")
 

@@ -210,7 +210,7 @@ def test_bad_input_names_field(args, field):
 
 def test_random_network_integration():
     # a real generated network: result is well formed and consistent with Network
-    from fibrenet.networks.network import random_network
+    from fibrenet.networks.random import random_network
     from fibrenet.networks.percolation import network_percolation
     net = random_network(60, box=1.5, link_cutoff=0.3, seed=3)
     res = network_percolation(net)

@@ -46,7 +46,7 @@ import xarray as xr
 
 from fibrenet.analysis.collect import analyse_collection, collect_runs
 from fibrenet.networks.generate import GenerateConfig, generate_network
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.shear import ShearConfig, run_shear
 
 DATA = Path(__file__).parent / "data" / "reference.npz"

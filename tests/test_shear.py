@@ -7,7 +7,8 @@ import xarray as xr
 
 import fibrenet
 from fibrenet.analysis.rheology import fourier_coefficients
-from fibrenet.networks.network import Network, random_network
+from fibrenet.networks.network import Network
+from fibrenet.networks.random import random_network
 from fibrenet.runs.frame import flow_gradient_axes, relabel, relabel_tensor, unrelabel, unrelabel_tensor
 from fibrenet.runs.shear import ShearConfig, run_shear
 

@@ -7,7 +7,7 @@ import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import StericPairList
 from fibrenet.core.sterics import steric_forces
-from fibrenet.networks.network import random_network
+from fibrenet.networks.random import random_network
 
 A = 0.01
 BOX = 1.0

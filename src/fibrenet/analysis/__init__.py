@@ -8,8 +8,9 @@ so ``from fibrenet.analysis import fourier_coefficients`` works; the other
 modules are imported by name (``fibrenet.analysis.collect`` ...).
 """
 
-from . import rheology, signatures
+from . import analyse, rheology, signatures
+from .analyse import *  # noqa: F401,F403
 from .rheology import *  # noqa: F401,F403
 from .signatures import *  # noqa: F401,F403
 
-__all__ = list(rheology.__all__) + list(signatures.__all__)
+__all__ = list(rheology.__all__) + list(analyse.__all__) + list(signatures.__all__)

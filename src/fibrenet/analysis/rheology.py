@@ -59,8 +59,6 @@ __all__ = [
     "laos_metrics",
     "normal_stress_differences",
     "lissajous",
-    "hypothesised_double",
-    "analyse_run",
 ]
 
 #: S (T) is nan when |G_L| (omega |eta_L|) is below this fraction of |G*_1|
@@ -423,8 +421,3 @@ def lissajous(time, strain, stress, amplitude, frequency=1.0) -> LissajousCycle:
     y = stress[..., cycle] / amplitude
     x, y = np.broadcast_arrays(x, y)
     return LissajousCycle(strain=x.copy(), stress=y.copy())
-
-
-# analyse_run and hypothesised_double are defined in .analyse, which builds on
-# the functions above; imported last so that both names are also found here
-from .analyse import analyse_run, hypothesised_double  # noqa: E402

@@ -6,7 +6,7 @@ fibres closer than the cutoff) like a linearised spring between those two
 points: its force direction's stiffness enters the coupled solve, and the
 motion of the two points from the linearisation configuration X_a to the
 step's base configuration X_b enters as a constant offset force, exactly as
-`fibrenet.core.links.linearised_link_forces_into` does for cross-links.
+`fibrenet.core.link_kernels.linearised_link_forces_into` does for cross-links.
 """
 
 from __future__ import annotations

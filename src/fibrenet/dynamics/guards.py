@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.links import link_vectors_into
+from ..core.link_kernels import link_vectors_into
 from ..core.timestep import STATUS_NONFINITE, STATUS_OK, positions_from_state
 from .options import FibreBlowUp
 

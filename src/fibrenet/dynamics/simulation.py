@@ -23,9 +23,9 @@ from ..core.sterics import StericPairList
 from ..core.sterics import steric_forces
 from ..core.coupled import (implicit_link_correction, implicit_pair_correction, point_jacobians,
                            scatter_pair_forces, link_ends_by_fibre, site_jacobians)
-from ..core.links import (link_forces_into, link_hessian_blocks_into, link_stress_by_group_into,
-                         linearised_link_forces_into, as_links,
-                         validate_link_arrays)
+from ..core.link_kernels import (link_forces_into, link_hessian_blocks_into,
+                                 link_stress_by_group_into, linearised_link_forces_into)
+from ..core.links import as_links, validate_link_arrays
 from ..core.timestep import (add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
@@ -268,6 +268,7 @@ class Simulation:
         self._tension = np.zeros((n, n_tangent))
         #: nodal velocity K alpha of the last step, (nf, N+1, 3)
         self.last_velocity = np.zeros((n, n_tangent + 1, 3))
+        self._last_ext = np.zeros((n, n_tangent + 1, 3))
         self._status = np.zeros(n, dtype=np.int64)
         self._n_clamped = np.zeros(n, dtype=np.int64)
         self._n_link_mech = ((1 if self.links is not None else 0)
@@ -365,6 +366,14 @@ class Simulation:
         return self.flow.strain(self.time)
 
     @property
+    def last_external_force(self) -> np.ndarray:
+        """Nodal external forces of the last step, (n_fibres, N + 1, 3): links,
+        sterics and ``external_force`` (implicit ones with their solved
+        increment).  With `last_forces` it gives each node's total force on
+        the fluid, constraint + bending + external."""
+        return self._last_ext.copy()
+
+    @property
     def tension(self) -> np.ndarray:
         """Fibre tension times quadrature weight at each tangent node, (n_fibres, N),
         from the last step's constraint forces (what the implicit tension
@@ -423,11 +432,11 @@ class Simulation:
         can be checkpointed or inspected.
         """
         saved = (self._alpha.copy(), self.last_forces.copy(), self._tension.copy(),
-                 self.solver.counters(), self.min_steric_distance)
+                 self.solver.counters(), self.min_steric_distance, self._last_ext)
         try:
             return self._step()
         except FibreBlowUp:
-            a, lf, tn, counters, self.min_steric_distance = saved
+            a, lf, tn, counters, self.min_steric_distance, self._last_ext = saved
             self._alpha[:], self.last_forces[:], self._tension[:] = a, lf, tn
             self.solver.restore_counters(counters)
             raise
@@ -539,6 +548,7 @@ class Simulation:
                            self._fibre_stress, self.last_forces, self.last_velocity,
                            self._status, self._n_clamped)
             check_status(self._status, self.step_count, t0)
+            self._last_ext = forces
             if self._n_links:
                 other[:, 0] = link_stress
         else:
@@ -653,6 +663,7 @@ class Simulation:
         else:
             solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
             check_status(self._status, self.step_count, t0)
+        self._last_ext = forces
         finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
                          u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
                          d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,

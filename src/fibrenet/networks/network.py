@@ -19,7 +19,7 @@ import numpy as np
 from ..core.chebyshev import discretisation
 from ..core.links import Links, validate_link_arrays
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Network", "random_network"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "Network"]
 
 FORMAT_NAME = "fibrenet-network"
 FORMAT_VERSION = 1
@@ -430,8 +430,3 @@ class Network:
                 return cls.from_dataset(ds, check_physical=check_physical)
             except ValueError as exc:
                 raise ValueError(f"network {path!r}: {exc}") from None
-
-
-# random_network is defined in .random, which builds Network objects; imported
-# last so that the name is also found here
-from .random import random_network  # noqa: E402

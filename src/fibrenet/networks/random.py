@@ -1,23 +1,19 @@
 """Random cross-linked networks for tests and examples: straight fibres
 placed uniformly at random and cross-linked greedily at their closest binding
-sites (:func:`random_network`; also importable from
-:mod:`fibrenet.networks.network`).
+sites (:func:`random_network`).
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .. import __version__
 from ..core.chebyshev import discretisation
 from ..core.periodic import minimum_image
 
-if TYPE_CHECKING:
-    from .network import Network
+from .network import Network
 
 __all__ = ["random_network"]
 
@@ -77,8 +73,6 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
     """
     from scipy.spatial import cKDTree
 
-    # network.py re-exports this function, so Network is imported here, not at the top
-    from .network import Network
 
     if not isinstance(n_fibres, numbers.Integral) or n_fibres < 0:
         raise ValueError(f"n_fibres must be an integer >= 0, got {n_fibres!r}")
@@ -136,7 +130,7 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
     rest = dist.copy() if rest_length == "initial" else np.full(len(dist), rest_length)
 
     attrs = {
-        "generator": "fibrenet.networks.network.random_network",
+        "generator": "fibrenet.networks.random.random_network",
         "fibrenet_version": __version__,
         "seed": int(seed) if isinstance(seed, numbers.Integral) else str(seed),
         "link_cutoff": link_cutoff,
