@@ -19,13 +19,10 @@ import xarray as xr
 
 from ..core.chebyshev import discretisation
 from ..core.mobility import local_drag_coefficient
-from ..core.sterics import StericPairList
-from ..core.sterics import steric_forces
-from ..core.coupled import (implicit_link_correction, implicit_pair_correction, point_jacobians,
-                           scatter_pair_forces, link_ends_by_fibre, site_jacobians)
-from ..core.link_kernels import (link_forces_into, link_hessian_blocks_into,
-                                 link_stress_by_group_into, linearised_link_forces_into)
-from ..core.links import as_links, validate_link_arrays
+from ..core.sterics import StericPairList, steric_forces
+from ..core.coupled import (implicit_pair_correction, link_ends_by_fibre, point_jacobians,
+                           scatter_pair_forces)
+from ..core.link_kernels import link_stress_by_group_into
 from ..core.timestep import (add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
@@ -34,6 +31,7 @@ from ..core.schemes import SCHEMES, TimeScheme
 from .contacts import linearise_contacts
 from .datasets import FIBRE_MECHANISMS, simulation_dataset
 from .guards import check_divergence, check_status
+from .link_terms import LINK_SCHEMES, LinkTerms
 from .loop import run_steps
 from .coupled_solve import COARSE_REFRESH, CoupledSolver, default_rtol
 from .flow import NoFlow, OscillatoryShear, SteadyShear
@@ -231,7 +229,19 @@ class Simulation:
         self.solver = CoupledSolver(default_rtol(self.dt) if solver_rtol is None else solver_rtol,
                                     solver_max_iter, preconditioner, coarse_modes,
                                     coarse_refresh)
-        self._setup_links(links, crosslink_stiffness, box, link_scheme, X.shape[0], n_tangent)
+        if link_scheme not in LINK_SCHEMES:
+            raise ValueError(f"link_scheme must be 'explicit' or 'implicit', "
+                             f"got {link_scheme!r}")
+        self.link_scheme = link_scheme
+        #: the cross-linkers and their per-step arrays (None without links)
+        self.link_terms = (None if links is None else
+                           LinkTerms(links, crosslink_stiffness, box, link_scheme, X.shape[0],
+                                     self.disc, 2 * n_tangent + 3))
+        lt = self.link_terms
+        self.links = None if lt is None else lt.links
+        self._n_links = 0 if lt is None else len(lt)
+        self.crosslink_stiffness = 0.0 if lt is None else lt.stiffness
+        self.box = box if lt is None else lt.box
         if sterics is not None:
             if not isinstance(sterics, Sterics):
                 raise ValueError(f"sterics must be a fibrenet.Sterics, got {type(sterics)!r}")
@@ -285,35 +295,9 @@ class Simulation:
         self._alpha = np.zeros((n, na))
         self._LG = np.zeros((n, n3, n3))
         self._V = np.zeros((n, na, 3))
-        implicit_sterics = sterics is not None and sterics.scheme == "implicit"
-        if (self._n_links and self.link_scheme == "implicit") or implicit_sterics:
-            nl = self._n_links if self.link_scheme == "implicit" else 0
-            self._hess = np.zeros((nl, 3, 3))
-            self._J = np.zeros((nl, 2, 3, na))
-            self._end_start, self._ends = link_ends_by_fibre(
-                self.links.fibres if nl else np.zeros((0, 2), dtype=np.int64), n)
-            self._RuChi = np.ascontiguousarray(self.disc.R_uniform @ self.disc.chi)
         #: optional nodal velocities (nf, N+1, 3) added to the background flow
         #: for the next step (a hook for Brownian displacements); None = none
         self.extra_velocity = None
-
-    def _setup_links(self, links, stiffness, box, scheme, n_fibres, n_tangent):
-        if scheme not in ("explicit", "implicit"):
-            raise ValueError(f"link_scheme must be 'explicit' or 'implicit', got {scheme!r}")
-        self.link_scheme = scheme
-        if links is None:
-            self.links, self._n_links = None, 0
-            self.crosslink_stiffness, self.box = 0.0, box
-            return
-        lk = as_links(links)
-        lk = validate_link_arrays(lk.fibres, lk.sites, lk.shifts, lk.rest_lengths, n_fibres,
-                                  self.disc.n_uniform)
-        if not (math.isfinite(stiffness) and stiffness >= 0):
-            raise ValueError(f"crosslink_stiffness must be >= 0, got {stiffness!r}")
-        if box is None or not (math.isfinite(box) and box > 0):
-            raise ValueError(f"box must be a positive number when links are given, got {box!r}")
-        self.links, self._n_links = lk, len(lk)
-        self.crosslink_stiffness, self.box = float(stiffness), float(box)
 
     # ------------------------------------------------------------------ setup
     def _build_operators(self):
@@ -398,9 +382,10 @@ class Simulation:
                 or self.last_contact_count):
             raise ValueError("coupled_system: the last step had no implicit links, or had "
                              "steric contacts")
-        return {"A": self._A.copy(), "rhs": self._rhs.copy(), "fibres": self.links.fibres,
-                "hess": self._hess.copy(), "J": self._J.copy(), "end_start": self._end_start,
-                "ends": self._ends, "coupling_dt": self._coupling_dt,
+        lt = self.link_terms
+        return {"A": self._A.copy(), "rhs": self._rhs.copy(), "fibres": lt.links.fibres,
+                "hess": lt.hess.copy(), "J": lt.J.copy(), "end_start": lt.end_start,
+                "ends": lt.ends, "coupling_dt": self._coupling_dt,
                 "alpha": self._alpha.copy()}
 
     def arc_lengths(self) -> np.ndarray:
@@ -493,34 +478,18 @@ class Simulation:
                 raise ValueError(f"external_force returned shape {forces.shape}, "
                                  f"expected {self._zero_force.shape}")
         implicit = self._n_links and self.link_scheme == "implicit"
+        link_stress = r_a = f_lin = None
         if self._n_links:
-            lk = self.links
             X_a = positions_from_state(tau_a, xmp_a, d.chi) if X_a is None else X_a
-            link_force = np.zeros_like(self._zero_force)
+            X_n = g_t = None
             if implicit:
-                # target: the link vectors r(X_b, g(t_t)) + theta h J alpha (the
-                # strain term moves the image of links across the gradient
-                # boundary); linearised about the assembly configuration (X_a,
-                # g_a), so the PSD-clipped Hessian errs by O(dt^2) for CN and BDF2
-                if tau_b is tau_a and xmp_b is xmp_a:
-                    X_n = X_a
-                else:
-                    X_n = positions_from_state(tau_b, xmp_b, d.chi)
+                # target: the link vectors at the base configuration and the
+                # target strain, plus theta h J alpha (`LinkTerms.forces`)
+                X_n = X_a if (tau_b is tau_a and xmp_b is xmp_a) else positions_from_state(
+                    tau_b, xmp_b, d.chi)
                 g_t = self.flow.strain(t_t)
-                link_hessian_blocks_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
-                                         lk.rest_lengths, self.crosslink_stiffness, self.box, g_a,
-                                         self._hess)
-                r_a = np.empty((self._n_links, 3))
-                f_lin = np.empty((self._n_links, 3))
-                linearised_link_forces_into(X_a, X_n, d.R_uniform, lk.fibres, lk.sites, lk.shifts,
-                                            lk.rest_lengths, self.crosslink_stiffness, self.box,
-                                            g_a, g_t, self._hess, r_a, f_lin, link_force)
-            else:
-                # explicit springs act at the assembly configuration
-                link_stress = np.zeros((self.n_groups, 3, 3))
-                link_forces_into(X_a, d.R_uniform, lk.fibres, lk.sites, lk.shifts, lk.rest_lengths,
-                                 self.crosslink_stiffness, self.box, g_a, link_force, link_stress,
-                                 self.groups)
+            link_force, link_stress, r_a, f_lin = self.link_terms.forces(
+                X_a, X_n, g_a, g_t, self.groups, self.n_groups)
             forces = forces + link_force
         contact = None
         if self.sterics is not None:
@@ -553,8 +522,7 @@ class Simulation:
                 other[:, 0] = link_stress
         else:
             self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
-                             implicit, r_a if implicit else None, f_lin if implicit else None,
-                             contact, other)
+                             implicit, r_a, f_lin, contact, other)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         check_divergence(self, self._tau_new, self._xmp_new, t0, g0, self.flow.strain(t1),
@@ -606,7 +574,7 @@ class Simulation:
         steric contacts (or independent per-fibre solves) between assembly and
         update.  ``contact``: the implicit steric contacts of `_steric_forces`."""
         d = self.disc
-        lk = self.links
+        lt = self.link_terms
         assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
                            h, rate, self.mobility.finite_part, self._inv8pimu,
                            d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
@@ -621,15 +589,15 @@ class Simulation:
             nl = self._n_links if implicit else 0
             if contact is None:
                 pairs = None
-                fibres_all, hess_all, J_all = (self.links.fibres, self._hess, self._J)
-                end_start, ends = self._end_start, self._ends
+                fibres_all, hess_all, J_all = lt.links.fibres, lt.hess, lt.J
+                end_start, ends = lt.end_start, lt.ends
             else:
                 # links and contacts as one list of point pairs (links first)
                 nc = len(contact["fibres"])
                 if nl:
-                    fibres_all = np.concatenate([lk.fibres, contact["fibres"]])
-                    hess_all = np.concatenate([self._hess, contact["hess"]])
-                    row_chi = np.concatenate([self._RuChi[lk.sites], contact["row_chi"]])
+                    fibres_all = np.concatenate([lt.links.fibres, contact["fibres"]])
+                    hess_all = np.concatenate([lt.hess, contact["hess"]])
+                    row_chi = np.concatenate([lt.site_rows(), contact["row_chi"]])
                 else:
                     fibres_all, hess_all = contact["fibres"], contact["hess"]
                     row_chi = contact["row_chi"]
@@ -637,7 +605,7 @@ class Simulation:
                 end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
                 pairs = (row_chi,)
             if pairs is None:
-                site_jacobians(lk.fibres, lk.sites, self._RuChi, self._V, self.n_tangent, J_all)
+                lt.jacobians(self._V, self.n_tangent)                # into J_all = lt.J
             else:
                 point_jacobians(fibres_all, pairs[0], self._V, self.n_tangent, J_all)
             self._coupling_dt = theta * h
@@ -645,11 +613,10 @@ class Simulation:
                               J_all, end_start, ends, theta * h, self.step_count, t0)
             force_impl = np.zeros_like(self._zero_force)
             if nl:
-                dforce = np.empty((nl, 3))
-                implicit_link_correction(lk.fibres, lk.sites, hess_all[:nl], J_all[:nl],
-                                         d.R_uniform, self._alpha, theta * h, force_impl,
-                                         dforce)
-                other[:, 0] = self._link_stress(r_a, f_lin + dforce)
+                dforce = lt.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
+                                       force_impl)
+                other[:, 0] = lt.stress(r_a, f_lin + dforce, self.groups, self.n_groups,
+                                        self.volume)
             if contact is not None:
                 df = np.empty((len(contact["fibres"]), 3))
                 implicit_pair_correction(contact["fibres"], contact["hess"], J_all[nl:],
@@ -713,14 +680,6 @@ class Simulation:
             self._xmp_prev = np.array(state["xmp_prev"])
         else:
             self._tau_prev = self._xmp_prev = None
-
-    def _link_stress(self, r_a, f):
-        """-(1/V) sum_l r_l f_l^T with r at the assembly configuration and f the
-        implicit force (constant part + the solved increment), split half/half
-        between the two groups."""
-        out = np.zeros((self.n_groups, 3, 3))
-        link_stress_by_group_into(r_a, f, self.links.fibres, self.groups, 1.0 / self.volume, out)
-        return out
 
     @property
     def mean_solver_iterations(self) -> float:
