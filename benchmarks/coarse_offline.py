@@ -30,7 +30,7 @@ from scipy.sparse.linalg import splu
 import fibrenet
 import fibrenet.dynamics.coupled_solve as coupled_solve
 from fibrenet.core.coarse import CoarseFactor, coarse_operator, coarse_solve, rigid_modes
-from fibrenet.core.coupled import PRECONDITIONER_MODES, _apply_preconditioner, _coupled_matvec, pcg
+from fibrenet.core.coupled import PRECONDITIONER_MODES, apply_preconditioner, coupled_matvec, pcg
 from fibrenet.networks.network import Network
 
 
@@ -95,16 +95,16 @@ def main():
           f"{d['contacts']} contacts, {len(fib)} links + contacts, rtol {d['rtol']:.1e}")
     g = np.empty((len(fib), 3))
     y = np.empty((nf, na))
-    print(f"operator product K x: {best_ms(lambda: _coupled_matvec(A, fib, hess, J, d['x'], dt, es, ends, g, y), 20):.2f} ms")
+    print(f"operator product K x: {best_ms(lambda: coupled_matvec(A, fib, hess, J, d['x'], dt, es, ends, g, y), 20):.2f} ms")
 
     def K(x):
         out = np.empty((nf, na))
-        _coupled_matvec(A, fib, hess, J, x.reshape(nf, na), dt, es, ends, g, out)
+        coupled_matvec(A, fib, hess, J, x.reshape(nf, na), dt, es, ends, g, out)
         return out.ravel()
 
     def B(r):
         z = np.empty((nf, na))
-        _apply_preconditioner(P, r.reshape(nf, na).copy(), z)
+        apply_preconditioner(P, r.reshape(nf, na).copy(), z)
         return z.ravel()
 
     def py_pcg(Zd, E, mode, x0, maxit=1000):

@@ -180,7 +180,7 @@ def build_preconditioner(A, hess, J, dt, end_start, ends, P):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def _apply_preconditioner(P, r, z):
+def apply_preconditioner(P, r, z):
     nf, na = r.shape
     for f in prange(nf):
         for c in range(na):
@@ -212,7 +212,7 @@ def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coar
     (mode 1, additive); or A-DEF2 (mode 2): ``u = B^-1 r``,
     ``z = u + Z E^-1 Z^T (r - K u)``.  t (nf, na), wc, xc, sc (coarse size):
     scratch."""
-    _apply_preconditioner(P, r, z)
+    apply_preconditioner(P, r, z)
     if mode == 0:
         return
     if mode == 1:
