@@ -63,6 +63,10 @@ def estimate(sim, net, tol):
     F_up = d.w_up[None, :, None] * np.einsum("qj,fjc->fqc", d.E_up, f)
     X_up = np.einsum("qj,fjc->fqc", d.E_up, X)
     V_up = np.einsum("qj,fjc->fqc", d.E_up, V)
+    # the spreading keeps each fibre's total force (E_up^T w_up = W 1)
+    scale = np.abs(F).sum(axis=1).max()
+    if not np.abs(F_up.sum(axis=1) - F.sum(axis=1)).max() <= 1e-10 * scale:
+        raise RuntimeError("force spreading does not keep the total force")
     n_up = X_up.shape[1]
     t0 = time.perf_counter()
     u = ewald_rpy_velocities(X_up.reshape(-1, 3), F_up.reshape(-1, 3), box=net.box,

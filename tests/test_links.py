@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from fibrenet.core.chebyshev import discretisation
-from fibrenet.core.links import (Links, linearised_link_forces_into, link_forces,
-                                 link_hessian_blocks, link_vectors)
+from fibrenet.core.link_kernels import linearised_link_forces_into
+from fibrenet.core.links import Links, link_forces, link_hessian_blocks, link_vectors
 from fibrenet.core.periodic import (image_shift_vectors, minimum_image, reduce_strain,
                                     to_lab, wrap_deforming)
 

@@ -4,7 +4,7 @@ names) and the stress of the double-hypothesised network
 (:func:`hypothesised_double`).
 
 The mathematics is that of `fibrenet.analysis.rheology` (conventions in its
-module docstring); both functions are also importable from there.
+module docstring); `fibrenet.analysis` re-exports both functions.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ frequency used in the stress unit ``mu f``, so viscosities come out in ``mu``.
 The input checks and cycle windows are in `fibrenet.analysis.series`; the
 xarray form of one run's analysis (:func:`analyse_run`) and the
 double-hypothesised network (:func:`hypothesised_double`) are in
-`fibrenet.analysis.analyse` and importable from here too.
+`fibrenet.analysis.analyse`.
 """
 
 from __future__ import annotations

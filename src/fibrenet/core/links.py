@@ -36,8 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .link_kernels import (link_forces_into, link_hessian_blocks_into, link_stress_by_group_into,
-                           link_vectors_into, linearised_link_forces_into)
+from .link_kernels import link_forces_into, link_hessian_blocks_into, link_vectors_into
 from .periodic import check_box, check_strain
 
 __all__ = [
@@ -48,12 +47,6 @@ __all__ = [
     "link_vectors",
     "link_forces",
     "link_hessian_blocks",
-    # the kernels of fibrenet.core.link_kernels, also importable from here
-    "link_vectors_into",
-    "link_forces_into",
-    "link_stress_by_group_into",
-    "link_hessian_blocks_into",
-    "linearised_link_forces_into",
 ]
 
 
