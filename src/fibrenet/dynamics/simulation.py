@@ -546,7 +546,7 @@ class Simulation:
         xmp_a, strain g_a), added to ``forces`` (a new array), and their
         stress (into ``other``).  Implicit sterics also add each contact's
         offset term ``-h (r_t - r_a)`` (base configuration and target strain,
-        as `links.linearised_link_forces_into`) and return the contact pairs for
+        as `link_kernels.linearised_link_forces_into`) and return the contact pairs for
         the coupled solve (None if there are none)."""
         st = self.sterics
         d = self.disc
