@@ -52,9 +52,7 @@ def test_one_step_covariance_is_the_constrained_mobility():
     bf = BrownianFibres(X, kT=kT, radius=0.008, bending_stiffness=0.0, dt=dt, mobility=LOCAL,
                         seed=3, mobility_model="slender_body")
     tau0, xmp0 = bf.tau.copy(), bf.xmp.copy()
-    bf._status[:] = 0
-    bf._assemble(bf.tau, bf.xmp, bf._ei0, bf._zero, 0.0)
-    A, V = bf._A[0].copy(), bf._V[0].copy()
+    A, V = (m[0] for m in bf.mobility_system())
     bf.step()
     dtau = bf.tau - tau0
     comp = np.zeros((nf, 2 * n + 3))

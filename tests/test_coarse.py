@@ -35,12 +35,20 @@ def system():
         cap["args"] = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
         return pcg(*args)
 
+    solve = sim.solver.solve
+
+    def solve_spy(A, rhs, V, *rest, **kw):
+        cap["V"] = V.copy()          # the fibre frames the solve's operator uses
+        return solve(A, rhs, V, *rest, **kw)
+
     real = coupled_solve.pcg
     coupled_solve.pcg = spy
+    sim.solver.solve = solve_spy
     try:
         sim.step()
     finally:
         coupled_solve.pcg = real
+        del sim.solver.solve
     assert sim.last_contact_count > 5
     Am, fib, hess, J, es, ends, rhs, dt = cap["args"][:8]
     nf, na = rhs.shape
@@ -54,7 +62,7 @@ def system():
         coupled_matvec(Am, fib, hess, J, e, dt, es, ends, g, y)
         K[:, col] = y.ravel()
     return dict(sim=sim, A=Am, fib=fib, hess=hess, J=J, es=es, ends=ends, rhs=rhs, dt=dt,
-                P=cap["args"][8], V=sim._V.copy(), K=K)
+                P=cap["args"][8], V=cap["V"], K=K)
 
 
 def _dense_modes(Z):

@@ -232,8 +232,10 @@ def test_schema_dataclass_and_cli_share_their_shear_defaults():
     schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
     props = schema["properties"]["shear"]["properties"]
     fields = {f.name: f.default for f in dataclasses.fields(ShearConfig)}
-    shear_cli = build_parser()._subparsers._group_actions[0].choices["shear"]
-    cli = {a.dest: a.default for a in shear_cli._actions}
+    # the CLI's defaults: what `fibrenet shear` parses when only the required
+    # arguments are given
+    cli = vars(build_parser().parse_args(["shear", "net.nc", "--out", "o.nc",
+                                          "--amplitude", "0.05"]))
     checked = []
     for key, spec in props.items():
         if "default" not in spec or key not in fields:

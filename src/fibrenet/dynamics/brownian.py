@@ -360,6 +360,17 @@ class BrownianFibres:
         return positions_from_state(self.tau, self.xmp, self.disc.chi)
 
     # ------------------------------------------------------------ stepping
+    def mobility_system(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, V)`` at the current state, without bending: ``A = K^T N^-1 K``
+        per fibre (n_fibres, 2N + 3, 2N + 3), the inverse of the constrained
+        mobility whose one-step covariance ``2 kT dt A^-1`` the noise must
+        reproduce, and the frame vectors ``V`` (n_fibres, 2N + 3, 3) in which
+        the tangent rotations are expressed (rows 2k, 2k + 1: the two normals
+        of tangent k)."""
+        self._status[:] = 0
+        self._assemble(self.tau, self.xmp, self._ei0, self._zero, 0.0)
+        return self._A.copy(), self._V.copy()
+
     def _assemble(self, tau, xmp, ei, force, dt_implicit):
         s, d = self.sim, self.disc
         inv8pimu, G_scalar, coef_aniso = s.local_mobility_operands

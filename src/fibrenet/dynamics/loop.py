@@ -1,9 +1,12 @@
 """The time loop: a `Simulation` stepped to a step count, its stress sampled,
 its progress logged.
 
-`run_steps` is the one loop every caller of `Simulation.step` uses
-(`Simulation.advance`, the zero-strain relaxation and the shear run of
-`fibrenet.runs.shear`).  What differs between them (where samples go,
+`run_steps` is the one time loop of the package: every caller of
+`Simulation.step` uses it (`Simulation.advance`, the zero-strain relaxation
+and the shear run of `fibrenet.runs.shear`), and so does the network
+construction (`fibrenet.networks.generate`, whose stepped object is a
+Brownian step plus linker kinetics with the same ``step``, ``step_count``
+and ``time``).  What differs between them (where samples go,
 interruptions, checkpoints, early stops, a ramp) comes in as callbacks, so
 the order of operations within a step is written once:
 
@@ -37,7 +40,10 @@ def run_steps(sim, n_steps: int, on_sample: Callable | None = None, *, sample_ev
 
     Parameters
     ----------
-    sim : Simulation
+    sim : Simulation, or any object with ``step() -> (fibre_stress, other)``,
+        ``step_count``, ``time``, ``solver_solves`` and
+        ``mean_solver_iterations`` (and ``stress_sample`` and
+        ``stress_time_offset`` when ``on_sample`` is given)
     n_steps : int
         Step count to reach; nothing happens if ``sim.step_count`` is there.
     on_sample : callable, optional

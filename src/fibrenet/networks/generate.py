@@ -61,6 +61,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..dynamics.brownian import BrownianFibres
+from ..dynamics.loop import run_steps
 from ..core.chebyshev import discretisation
 from ..core.link_kernels import link_forces_into
 from ..core.sterics import steric_forces
@@ -310,95 +311,54 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
     kin = SITE_MODELS[cfg.site_model](np.matmul(Ru, X), L, cfg.k_on, cfg.k_off, cfg.k_on_s,
                                       cfg.k_off_s, cfg.kT, cfg.crosslink_stiffness,
                                       cfg.rest_length, seed=s_kin, **extra)
-    groups = np.zeros(nf, dtype=np.int64)
-    stress = np.zeros((1, 3, 3))
-    links = kin.links()
-    steric_delta = cfg.steric_delta or cfg.radius
-    closest = np.inf        # closest approach of two fibres since the last sample
-    closest_all = np.inf
     sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
     n_max = int(math.ceil(cfg.t_max / cfg.dt - 1e-9))
-    hist = {k: [] for k in ("time", "empty_sites", "single", "double", "end_to_end",
-                            "wraps_x", "wraps_y", "wraps_z", "spanning_cluster_size",
-                            "min_distance")}
-    steady = False
-    step = 0
     if saved is not None:
-        bf, kin, hist = saved["bf"], saved["kin"], saved["hist"]
-        step, closest, closest_all = saved["step"], saved["closest"], saved["closest_all"]
-        links = kin.links()
-        log.info("resumed from %s at step %d (t = %.4f)", ckpt, step, bf.time)
+        run = _Construction(saved["bf"], saved["kin"], disc, cfg, sample_every, n_max,
+                            hist=saved["hist"], step=saved["step"], closest=saved["closest"],
+                            closest_all=saved["closest_all"])
+        log.info("resumed from %s at step %d (t = %.4f)", ckpt, run.step_count, run.time)
+    else:
+        run = _Construction(bf, kin, disc, cfg, sample_every, n_max)
 
     def save_checkpoint():
         if ckpt is not None:
-            write_checkpoint(ckpt, run_id, {"bf": bf, "kin": kin, "hist": hist, "step": step,
-                                            "closest": closest, "closest_all": closest_all})
+            write_checkpoint(ckpt, run_id, run.checkpoint_state())
 
-    wall0 = last = last_ckpt = _time.perf_counter()
-    step0 = step
+    last_ckpt = [_time.perf_counter()]
+
+    def before_step(_run):
+        signum = interrupt_requested()
+        step = run.step_count
+        if signum:
+            save_checkpoint()
+            raise Interrupted(signum, f"{signal_name(signum)} at construction step {step}: "
+                                      f"checkpoint written to {ckpt!r}; rerun the same "
+                                      f"command to continue" if ckpt else
+                                      f"{signal_name(signum)} at construction step {step}")
+        if stop_after_steps is not None and step >= stop_after_steps:
+            raise _StopAfter
+        now = _time.perf_counter()
+        if now - last_ckpt[0] > checkpoint_interval:
+            last_ckpt[0] = now
+            save_checkpoint()
+
+    wall0 = _time.perf_counter()
     log.info("construction %s: %d fibres, up to %d steps (dt = %g), from step %d", run_id, nf,
-             n_max, cfg.dt, step)
+             n_max, cfg.dt, run.step_count)
     with catch_interrupts():
-        while step < n_max:
-            signum = interrupt_requested()
-            if signum:
-                save_checkpoint()
-                raise Interrupted(signum, f"{signal_name(signum)} at construction step {step}: "
-                                          f"checkpoint written to {ckpt!r}; rerun the same "
-                                          f"command to continue" if ckpt else
-                                          f"{signal_name(signum)} at construction step {step}")
-            if stop_after_steps is not None and step >= stop_after_steps:
-                save_checkpoint()
-                log.info("stopped after %d steps; checkpoint %s", step, ckpt)
-                return None
-            now = _time.perf_counter()
-            if now - last_ckpt > checkpoint_interval:
-                last_ckpt = now
-                save_checkpoint()
-            Xn = bf.positions
-            forces = None
-            if len(links[0]):
-                forces = np.zeros_like(Xn)
-                link_forces_into(Xn, Ru, links[0], links[1], links[2], links[3],
-                                 cfg.crosslink_stiffness, L, 0.0, forces, stress, groups)
-            if cfg.steric_eps0 > 0.0:
-                st = steric_forces(Xn, disc, L, 0.0, cfg.radius, cfg.steric_eps0, steric_delta,
-                                   energy=False)
-                forces = st.forces if forces is None else forces + st.forces
-                closest = min(closest, st.min_distance)
-            bf.step(forces)
-            step += 1
-            Xn = bf.positions
-            if step % cfg.rebuild_every == 0:
-                kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
-            else:
-                kin.move_sites(np.matmul(Ru, Xn))
-            kin.advance(cfg.dt)
-            links = kin.links()
-            if len(links[0]):
-                _check_link_lengths(Xn, Ru, links, L, step, bf.time)
-            if step % sample_every == 0 or step == n_max:
-                c = kin.counts()
-                ree = np.linalg.norm(Xn[:, -1] - Xn[:, 0], axis=1).mean()
-                p = percolation(nf, links[0], links[2])
-                for k, v in (("time", bf.time), ("empty_sites", c["empty_sites"]),
-                             ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
-                             ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]),
-                             ("wraps_z", p.wraps[2]),
-                             ("spanning_cluster_size", p.spanning_cluster_size),
-                             ("min_distance", closest)):
-                    hist[k].append(v)
-                closest_all = min(closest_all, closest)
-                closest = np.inf
-                if bool(np.all(p.wraps)) and _steady(np.array(hist["time"]), hist["double"],
-                                                     hist["end_to_end"], cfg):
-                    steady = True
-                    break
-            now = _time.perf_counter()
-            if now - last > progress_every:
-                last = now
-                log.info("t=%.4f  links=%d  %.1f steps/s", bf.time, len(links[0]),
-                         (step - step0) / (now - wall0))
+        try:
+            run_steps(run, n_max, before_step=before_step,
+                      after_step=lambda _run, _now: run.steady, progress_every=progress_every,
+                      describe=lambda _run: f"t={run.time:.4f}  links={len(run.links[0])}")
+        except _StopAfter:
+            save_checkpoint()
+            log.info("stopped after %d steps; checkpoint %s", run.step_count, ckpt)
+            return None
+    bf, kin, hist, links = run.bf, run.kin, run.hist, run.links
+    steady, step = run.steady, run.step_count
+    closest, closest_all = run.closest, run.closest_all
+    steric_delta = cfg.steric_delta or cfg.radius
     wall = _time.perf_counter() - wall0
     if not steady:
         log.warning("generate: no steady percolating state by t_max = %g (links %d, wraps %s);"
@@ -459,6 +419,95 @@ def generate_network(cfg: GenerateConfig, seed: int, out=None, progress_every: f
         log.info("wrote %s: %d fibres, %d links, t = %.4g, steady %s (%.1f s wall)", out, nf,
                  len(links[0]), bf.time, bool(steady), wall)
     return net, ds
+
+
+class _StopAfter(Exception):
+    """``stop_after_steps`` reached (the construction checkpoints and returns)."""
+
+
+class _Construction:
+    """The stepped state of a construction, in the shape `run_steps` steps:
+    one `step` is the explicit link and steric forces at X^n, a Brownian step
+    of the fibres, and the linker kinetics over dt at the new positions;
+    every ``sample_every`` steps (and at the last) the history gets a sample,
+    and the construction is `steady` once it percolates and the steady-state
+    criterion holds."""
+
+    #: no coupled solve (for the progress line of `run_steps`)
+    solver_solves = 0
+    mean_solver_iterations = 0.0
+
+    def __init__(self, bf, kin, disc, cfg, sample_every, n_max, *, hist=None, step=0,
+                 closest=np.inf, closest_all=np.inf):
+        self.bf, self.kin, self.cfg = bf, kin, cfg
+        self.Ru = disc.R_uniform
+        self.disc = disc
+        self.sample_every, self.n_max = sample_every, n_max
+        self.hist = hist if hist is not None else {
+            k: [] for k in ("time", "empty_sites", "single", "double", "end_to_end", "wraps_x",
+                            "wraps_y", "wraps_z", "spanning_cluster_size", "min_distance")}
+        self.step_count = step
+        self.closest = closest          # closest approach of two fibres since the last sample
+        self.closest_all = closest_all
+        self.links = kin.links()
+        self.steady = False
+        self._stress = np.zeros((1, 3, 3))
+        self._groups = np.zeros(bf.n_fibres, dtype=np.int64)
+
+    @property
+    def time(self) -> float:
+        return self.bf.time
+
+    def checkpoint_state(self) -> dict:
+        return {"bf": self.bf, "kin": self.kin, "hist": self.hist, "step": self.step_count,
+                "closest": self.closest, "closest_all": self.closest_all}
+
+    def step(self):
+        cfg, bf, kin, Ru, links = self.cfg, self.bf, self.kin, self.Ru, self.links
+        L = cfg.box
+        Xn = bf.positions
+        forces = None
+        if len(links[0]):
+            forces = np.zeros_like(Xn)
+            link_forces_into(Xn, Ru, links[0], links[1], links[2], links[3],
+                             cfg.crosslink_stiffness, L, 0.0, forces, self._stress, self._groups)
+        if cfg.steric_eps0 > 0.0:
+            st = steric_forces(Xn, self.disc, L, 0.0, cfg.radius, cfg.steric_eps0,
+                               cfg.steric_delta or cfg.radius, energy=False)
+            forces = st.forces if forces is None else forces + st.forces
+            self.closest = min(self.closest, st.min_distance)
+        bf.step(forces)
+        self.step_count += 1
+        step = self.step_count
+        Xn = bf.positions
+        if step % cfg.rebuild_every == 0:
+            kin.update_sites(np.matmul(Ru, Xn))      # exact candidates (Verlet list)
+        else:
+            kin.move_sites(np.matmul(Ru, Xn))
+        kin.advance(cfg.dt)
+        links = self.links = kin.links()
+        if len(links[0]):
+            _check_link_lengths(Xn, Ru, links, L, step, bf.time)
+        if step % self.sample_every == 0 or step == self.n_max:
+            self._sample(Xn, links)
+        return None, None
+
+    def _sample(self, Xn, links):
+        hist, cfg = self.hist, self.cfg
+        c = self.kin.counts()
+        ree = np.linalg.norm(Xn[:, -1] - Xn[:, 0], axis=1).mean()
+        p = percolation(self.bf.n_fibres, links[0], links[2])
+        for k, v in (("time", self.bf.time), ("empty_sites", c["empty_sites"]),
+                     ("single", c["single"]), ("double", c["double"]), ("end_to_end", ree),
+                     ("wraps_x", p.wraps[0]), ("wraps_y", p.wraps[1]), ("wraps_z", p.wraps[2]),
+                     ("spanning_cluster_size", p.spanning_cluster_size),
+                     ("min_distance", self.closest)):
+            hist[k].append(v)
+        self.closest_all = min(self.closest_all, self.closest)
+        self.closest = np.inf
+        if bool(np.all(p.wraps)) and _steady(np.array(hist["time"]), hist["double"],
+                                             hist["end_to_end"], cfg):
+            self.steady = True
 
 
 def _check_link_lengths(X, Ru, links, box, step, time):

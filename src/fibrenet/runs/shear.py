@@ -32,11 +32,12 @@ from ..dynamics.datasets import (MECHANISMS, STRAIN_ATTRS, STRAIN_RATE_ATTRS, TI
 from ..dynamics.flow import NoFlow, OscillatoryShear
 from ..dynamics.loop import run_steps
 from ..interrupts import Interrupted, catch_interrupts, interrupt_requested, signal_name
-from ..io import atomic_savez, atomic_write_dataset, prepare_output
+from ..io import atomic_write_dataset, prepare_output
 from ..networks.network import Network
 from ..provenance import code_version, provenance
 from ..core.schemes import TIME_SCHEMES, TimeScheme
 from ..dynamics.simulation import FibreBlowUp, Mobility, Simulation, Sterics
+from .checkpoint import network_digest, read_checkpoint, write_checkpoint
 from .frame import AXES, DIRECTION_PERMUTATION, flow_gradient_axes, relabel, unrelabel, unrelabel_tensor
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION", "SHEAR_MECHANISMS"]
@@ -171,18 +172,6 @@ class ShearConfig:
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _network_digest(net: Network) -> str:
-    h = hashlib.sha256()
-    for a in (net.positions, net.groups, net.link_fibres, net.link_sites, net.link_shifts,
-              net.rest_lengths):
-        h.update(np.ascontiguousarray(a).tobytes())
-    h.update(repr((net.box, net.length, net.radius)).encode())
-    return h.hexdigest()[:16]
-
-
-#: marker of a shear checkpoint file (``format`` entry of the .npz)
-CHECKPOINT_FORMAT = "fibrenet-shear-checkpoint"
-CHECKPOINT_VERSION = 1
 #: refuse runs whose sample arrays would take more than this share of memory
 _MAX_MEMORY_SHARE = 0.5
 
@@ -192,43 +181,6 @@ def _physical_memory() -> float:
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):
         return 16e9
-
-
-def _read_checkpoint(ckpt: Path, run_id: str, force_resume: bool) -> dict | None:
-    """The arrays of checkpoint ``ckpt`` if it belongs to this run, else None.
-
-    Raises ValueError if the file is not a fibrenet shear checkpoint (it is
-    then left alone: it may be somebody's data), or if it was written by
-    other fibrenet code and ``force_resume`` is not set.
-    """
-    try:
-        with np.load(ckpt, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except Exception as exc:                       # zip, pickle, truncation, ...
-        raise ValueError(f"checkpoint: {str(ckpt)!r} exists but is not a readable fibrenet "
-                         f"checkpoint ({type(exc).__name__}: {exc}); refusing to overwrite "
-                         f"it: move it away or name another --checkpoint") from None
-    if str(data.get("format", "")) != CHECKPOINT_FORMAT or "run_id" not in data:
-        raise ValueError(f"checkpoint: {str(ckpt)!r} exists but is not a fibrenet shear "
-                         f"checkpoint; refusing to overwrite it: move it away or name "
-                         f"another --checkpoint")
-    if str(data["run_id"]) != run_id:
-        log.warning("checkpoint %s belongs to another run (id %s != %s); it will be replaced",
-                    ckpt, str(data["run_id"]), run_id)
-        return None
-    here = code_version()
-    theirs = {k: str(data.get(k, "unknown")) for k in here}
-    if theirs["source_hash"] != here["source_hash"]:
-        msg = (f"checkpoint {str(ckpt)!r} was written by other fibrenet code (version "
-               f"{theirs['fibrenet_version']}, revision {theirs['git_revision']}, sources "
-               f"{theirs['source_hash']}; running: {here['fibrenet_version']}, "
-               f"{here['git_revision']}, {here['source_hash']})")
-        if not force_resume:
-            raise ValueError(f"checkpoint: {msg}; resuming would mix two code versions in one "
-                             f"run: delete the checkpoint to start again, or pass "
-                             f"--force-resume")
-        log.warning("%s; resuming anyway (force_resume)", msg)
-    return data
 
 
 def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
@@ -349,10 +301,10 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     #: stress of the resting network at the start of the shear (one step without flow)
     rest_stress = np.full((sim.n_groups, n_mech, 3, 3), np.nan)
 
-    net_digest = _network_digest(net)
+    net_digest = network_digest(net)
     run_id = cfg.digest(net_digest)
     resumes: list[dict] = []
-    data = _read_checkpoint(ckpt, run_id, force_resume) if ckpt.exists() else None
+    data = read_checkpoint(ckpt, run_id, force_resume) if ckpt.exists() else None
     if data is not None:
         sim.set_state({k[4:]: v for k, v in data.items() if k.startswith("sim_")})
         times[:] = data["times"]
@@ -369,13 +321,9 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         return min(min_distance[0], sim.min_steric_distance)
 
     def save_checkpoint():
-        atomic_savez(ckpt, format=np.array(CHECKPOINT_FORMAT),
-                     format_version=np.array(CHECKPOINT_VERSION), run_id=np.array(run_id),
-                     **{k: np.array(v) for k, v in code_version().items()},
-                     resumes=np.array(json.dumps(resumes)),
-                     **{"sim_" + k: v for k, v in sim.get_state().items()},
-                     times=times, stress=stress, min_distance=np.array(_min_distance()),
-                     relax_info=relax_info, rest_stress=rest_stress)
+        write_checkpoint(ckpt, run_id, resumes, sim.get_state(), times=times, stress=stress,
+                         min_distance=np.array(_min_distance()), relax_info=relax_info,
+                         rest_stress=rest_stress)
 
     with catch_interrupts():
         if cfg.relax_time > 0 and sim.step_count == 0:
