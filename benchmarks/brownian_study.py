@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from fibrenet.dynamics.brownian import equilibrium_fibres
+from fibrenet.dynamics.wlc import equilibrium_fibres
 from fibrenet.dynamics.wlc import discrete_wlc_reference, wlc_mean_square_end_to_end
 
 

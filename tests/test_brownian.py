@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from conftest import curved_positions
-from fibrenet.dynamics.brownian import BrownianFibres, equilibrium_fibres
+from fibrenet.dynamics.brownian import BrownianFibres
+from fibrenet.dynamics.wlc import equilibrium_fibres
 from fibrenet.dynamics.wlc import discrete_wlc_reference, wlc_mean_square_end_to_end
 from fibrenet.dynamics.simulation import Mobility, Simulation, straight_fibres
 

@@ -70,7 +70,6 @@ from ..core.mobility import straight_rod_mobility
 from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
                             positions_from_state, rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
-from .wlc import fibre_statistics
 
 #: mobility of the Brownian step (see the module docstring)
 MOBILITY_MODELS = ("tangent_local", "slender_body")
@@ -78,7 +77,7 @@ MOBILITY_MODELS = ("tangent_local", "slender_body")
 #: Brownian schemes -> implicitness of the bending force
 SCHEMES = {"modified_backward_euler": 1.0, "backward_euler": 1.0, "trapezoidal": 0.5}
 
-__all__ = ["BrownianFibres", "equilibrium_fibres"]
+__all__ = ["BrownianFibres"]
 
 
 # ------------------------------------------------------------- tangent-local mobility
@@ -566,51 +565,3 @@ def _add_mobility_times(A, x, bending_tau, V, dt_implicit, ei, rhs):
                 vv = V[f, c, 0] * V[f, c2, 0] + V[f, c, 1] * V[f, c2, 1] + V[f, c, 2] * V[f, c2, 2]
                 acc += (A[f, c, c2] - dtei * bending_tau[kc, k2] * vv) * x[f, c2]
             rhs[f, c] += acc
-
-
-def equilibrium_fibres(n_fibres, *, kT, bending_stiffness, n_tangent, dt, t_equilibrate,
-                       t_sample, sample_every=1, radius=0.008, mobility=None, seed=0,
-                       spacing=2.0, scheme="modified_backward_euler",
-                       mobility_model="tangent_local"):
-    """Run free Brownian fibres and time-average the WLC observables per fibre.
-
-    Fibres start straight on a cubic lattice (``spacing`` apart; no
-    fibre-fibre forces exist without links, so overlaps are harmless).
-
-    Returns
-    -------
-    dict
-        ``corr`` (nf, N, N) per-fibre time averages of ``tau_k . tau_m``,
-        ``r2`` (nf,) of ``|X(l) - X(0)|^2``, ``s_tangent``, ``n_samples``,
-        ``wall`` seconds.  Fibres are independent, so standard errors
-        follow from the spread over fibres.
-    """
-    import time as _t
-
-    from .simulation import straight_fibres
-
-    rng = np.random.default_rng(seed)
-    m = int(math.ceil(n_fibres ** (1 / 3)))
-    grid = np.stack(np.meshgrid(*(np.arange(m),) * 3, indexing="ij"), -1).reshape(-1, 3)
-    mid = spacing * grid[:n_fibres].astype(float)
-    dirs = rng.standard_normal((n_fibres, 3))
-    X = straight_fibres(mid, dirs, n_tangent)
-    bf = BrownianFibres(X, kT=kT, radius=radius, bending_stiffness=bending_stiffness, dt=dt,
-                        mobility=mobility, seed=rng.integers(2 ** 63),
-                        scheme=scheme, mobility_model=mobility_model)
-    w0 = _t.perf_counter()
-    for _ in range(int(round(t_equilibrate / dt))):
-        bf.step()
-    n_sample_steps = int(round(t_sample / dt))
-    corr = np.zeros((n_fibres, n_tangent, n_tangent))
-    r2 = np.zeros(n_fibres)
-    count = 0
-    for i in range(n_sample_steps):
-        bf.step()
-        if (i + 1) % sample_every == 0:
-            c, r = fibre_statistics(bf.tau, bf.positions)
-            corr += c
-            r2 += r
-            count += 1
-    return {"corr": corr / count, "r2": r2 / count, "s_tangent": bf.disc.s_tangent.copy(),
-            "n_samples": count, "wall": _t.perf_counter() - w0, "clamped": bf.clamped_total}

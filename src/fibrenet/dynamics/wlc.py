@@ -5,7 +5,9 @@ The Brownian integrator (`fibrenet.dynamics.brownian`) must reproduce the
 discrete chain's equilibrium ``p(tau) ∝ exp(-E_bend / kT)`` on the N unit
 spheres of the tangents; `discrete_wlc_reference` samples it independently
 of any mobility or time step, and its difference from the continuum
-formulas is the spatial discretisation error.
+formulas is the spatial discretisation error.  `equilibrium_fibres` runs
+free Brownian fibres and time-averages the same observables, for the
+comparison.
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ from numba import njit
 
 from ..core.chebyshev import discretisation
 
-__all__ = ["wlc_tangent_correlation", "wlc_mean_square_end_to_end", "fibre_statistics",
-           "discrete_wlc_reference"]
+__all__ = ["equilibrium_fibres", "wlc_tangent_correlation", "wlc_mean_square_end_to_end",
+           "fibre_statistics", "discrete_wlc_reference"]
 
 
 # --------------------------------------------------------------------- exact WLC
@@ -129,3 +131,52 @@ def discrete_wlc_reference(n_tangent, persistence_length, n_chains=64, n_sweeps=
     _metropolis(tau, B, float(persistence_length), int(n_sweeps), int(n_burn), step,
                 int(rng.integers(2 ** 31)), corr, r2, chi_end)
     return {"corr": corr, "r2": r2, "s_tangent": d.s_tangent.copy()}
+
+
+def equilibrium_fibres(n_fibres, *, kT, bending_stiffness, n_tangent, dt, t_equilibrate,
+                       t_sample, sample_every=1, radius=0.008, mobility=None, seed=0,
+                       spacing=2.0, scheme="modified_backward_euler",
+                       mobility_model="tangent_local"):
+    """Run free Brownian fibres and time-average the WLC observables per fibre.
+
+    Fibres start straight on a cubic lattice (``spacing`` apart; no
+    fibre-fibre forces exist without links, so overlaps are harmless).
+
+    Returns
+    -------
+    dict
+        ``corr`` (nf, N, N) per-fibre time averages of ``tau_k . tau_m``,
+        ``r2`` (nf,) of ``|X(l) - X(0)|^2``, ``s_tangent``, ``n_samples``,
+        ``wall`` seconds.  Fibres are independent, so standard errors
+        follow from the spread over fibres.
+    """
+    import time as _t
+
+    from .brownian import BrownianFibres
+    from .geometry import straight_fibres
+
+    rng = np.random.default_rng(seed)
+    m = int(math.ceil(n_fibres ** (1 / 3)))
+    grid = np.stack(np.meshgrid(*(np.arange(m),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    mid = spacing * grid[:n_fibres].astype(float)
+    dirs = rng.standard_normal((n_fibres, 3))
+    X = straight_fibres(mid, dirs, n_tangent)
+    bf = BrownianFibres(X, kT=kT, radius=radius, bending_stiffness=bending_stiffness, dt=dt,
+                        mobility=mobility, seed=rng.integers(2 ** 63),
+                        scheme=scheme, mobility_model=mobility_model)
+    w0 = _t.perf_counter()
+    for _ in range(int(round(t_equilibrate / dt))):
+        bf.step()
+    n_sample_steps = int(round(t_sample / dt))
+    corr = np.zeros((n_fibres, n_tangent, n_tangent))
+    r2 = np.zeros(n_fibres)
+    count = 0
+    for i in range(n_sample_steps):
+        bf.step()
+        if (i + 1) % sample_every == 0:
+            c, r = fibre_statistics(bf.tau, bf.positions)
+            corr += c
+            r2 += r
+            count += 1
+    return {"corr": corr / count, "r2": r2 / count, "s_tangent": bf.disc.s_tangent.copy(),
+            "n_samples": count, "wall": _t.perf_counter() - w0, "clamped": bf.clamped_total}
