@@ -26,8 +26,9 @@ if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.en
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
 from .dynamics.flow import NoFlow, OscillatoryShear, SteadyShear  # noqa: E402
+from .dynamics.hydrodynamics import Hydrodynamics  # noqa: E402
 from .dynamics.simulation import (FibreBlowUp, Mobility, Simulation, Sterics,  # noqa: E402
                                   straight_fibres)
 
 __all__ = ["Simulation", "Mobility", "straight_fibres", "SteadyShear", "OscillatoryShear",
-           "NoFlow", "FibreBlowUp", "Sterics", "__version__"]
+           "NoFlow", "FibreBlowUp", "Sterics", "Hydrodynamics", "__version__"]

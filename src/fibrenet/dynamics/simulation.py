@@ -157,6 +157,11 @@ class Simulation:
         Brownian-built network at gamma_0 = 1 (dt = 1e-3 and 5e-4).  0.6
         damps them (``|R_inf| = 2/3``) at a first-order error about 5x
         smaller than backward Euler's (docs/decisions.md D10).
+    hydrodynamics : Hydrodynamics, optional
+        Inter-fibre hydrodynamics (`fibrenet.dynamics.hydrodynamics`): the
+        periodic sheared Ewald mobility between fibres, coupled to each step
+        by GMRES.  Needs ``box`` (and ``volume = box**3``).  Default: off,
+        each fibre moves with its own mobility only.
     max_step_displacement : float
         Divergence guard, in units of the fibre length: a step in which any
         node moves farther than this relative to the affine flow, or any link
@@ -184,7 +189,7 @@ class Simulation:
                  implicit_tension: bool = True, sterics: Sterics | None = None,
                  max_step_displacement: float = 0.25,
                  preconditioner: str = "block_jacobi", coarse_modes: int = 6,
-                 coarse_refresh: int = COARSE_REFRESH):
+                 coarse_refresh: int = COARSE_REFRESH, hydrodynamics=None):
         X = check_positions(positions)
         n_tangent = X.shape[1] - 1
         if volume is None:  # the periodic cell (box is validated below)
@@ -296,8 +301,15 @@ class Simulation:
         self._LG = np.zeros((n, n3, n3))
         self._V = np.zeros((n, na, 3))
         #: optional nodal velocities (nf, N+1, 3) added to the background flow
-        #: for the next step (a hook for Brownian displacements); None = none
+        #: for the next step (a hook for Brownian displacements and the
+        #: inter-fibre hydrodynamics); None = none
         self.extra_velocity = None
+        #: the coupled step with inter-fibre hydrodynamics (None: local only)
+        self.hydrodynamics = None
+        if hydrodynamics is not None:
+            from .hydrodynamics import HydrodynamicStep
+
+            self.hydrodynamics = HydrodynamicStep(self, hydrodynamics)
 
     # ------------------------------------------------------------------ setup
     def _build_operators(self):
@@ -393,6 +405,23 @@ class Simulation:
         return np.linalg.norm(self.tau, axis=2) @ self.disc.w_tangent
 
     # ------------------------------------------------------------- stepping
+    def assembly_configuration(self) -> tuple[np.ndarray, float]:
+        """``(X_a, t_a)``: the node positions (n_fibres, N + 1, 3) and the time
+        at which the coming step evaluates its mobility, its constraint
+        operator and its explicit forces (the scheme's assembly
+        configuration: X^n for backward Euler and first steps, 2 X^n - X^{n-1}
+        at t_{n+1} for BDF2, `fibrenet.core.schemes`)."""
+        t0 = self.time
+        t1 = self._time0 + (self.step_count + 1) * self.dt
+        plan = SCHEMES[self.time_scheme].plan(self.dt, self.theta, t0, t1,
+                                              self._tau_prev is not None)
+        if plan.assembly is None:
+            return self.positions, plan.t_assembly
+        tau_a, xmp_a = np.empty_like(self.tau), np.empty_like(self.xmp)
+        combine_states(self.tau, self._tau_prev, self.xmp, self._xmp_prev, *plan.assembly,
+                       tau_a, xmp_a)
+        return positions_from_state(tau_a, xmp_a, self.disc.chi), plan.t_assembly
+
     def set_steric_strength(self, eps0: float) -> None:
         """Set the steric strength eps0 for the following steps (the other
         steric settings stay).  Used to ramp the sterics up from a network
@@ -404,7 +433,17 @@ class Simulation:
         self.sterics = replace(self.sterics, eps0=float(eps0))
 
     def step(self) -> tuple[np.ndarray, np.ndarray]:
-        """Advance one time step.
+        """Advance one time step: `local_step`, or with ``hydrodynamics`` the
+        coupled step of `fibrenet.dynamics.hydrodynamics` (which takes local
+        steps from the same state until the inter-fibre velocity is
+        consistent with the forces).  Returns and raises as `local_step`."""
+        if self.hydrodynamics is not None:
+            return self.hydrodynamics.step()
+        return self.local_step()
+
+    def local_step(self) -> tuple[np.ndarray, np.ndarray]:
+        """Advance one time step with each fibre's own mobility (plus
+        `extra_velocity`, if set).
 
         Returns the per-fibre stress contributions (n_fibres, 2, 3, 3)
         (constraint, bending; already divided by the volume) and the stress

@@ -1,0 +1,262 @@
+"""Inter-fibre hydrodynamics in the sheared periodic box: the coupled step.
+
+The local model moves the nodes of each fibre with its own slender-body
+mobility, ``U = u_0 + M_f F_f``.  With the interactions, every fibre also
+moves with the velocity that the forces of all fibres induce through the
+fluid,
+
+    U = u_0 + u_I + M_f F_f,      u_I = M_I F,
+
+where ``M_I`` is the periodic Lees-Edwards Rotne-Prager-Yamakawa sum of
+`fibrenet.core.ewald` over blobs of the fibre radius on each fibre's
+upsampled grid, minus each fibre's own free-space sum (already in M_f, so
+nothing is counted twice).  The forces are the fibres' total forces on the
+fluid (constraint, bending, links, sterics), spread from the nodes to the
+upsampled grid as a density (``F_up = w_up E_up W^-1 F``, which keeps each
+fibre's total force); the velocities come back to the nodes by the weighted
+least-squares fit of the Chebyshev polynomial (exact for polynomials of the
+fibre's degree).  ``M_I`` is evaluated at the step's assembly configuration
+and time (`Simulation.assembly_configuration`), where the step also
+evaluates ``M_f``.
+
+**The coupled step.**  Within one step the forces depend affinely on the
+extra velocity given to the local step (`Simulation.extra_velocity`): the
+step is one linear solve at a fixed linearisation (links, contacts, tension
+stiffness).  With ``T(u) = M_I F(u)`` the coupled velocity solves the
+linear system
+
+    (I - J) u = ...,     J v = T(u_0 + v) - T(u_0),
+
+which GMRES solves from the previous step's velocity ``u_0`` (each
+iteration: one local step from the same state, the local step's own PCG
+preconditioned by the per-fibre blocks, and one Ewald sum).  The step is
+then taken with the converged velocity.  Links, contacts and bending stay
+implicit as in the local step.  The GMRES inner products run in a fixed
+order (a sequential numba loop), the Ewald sum is thread-count independent,
+so the coupled step is bitwise the same on any number of threads.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..core.ewald import ewald_rpy_velocities
+
+__all__ = ["Hydrodynamics", "HydrodynamicStep"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Hydrodynamics:
+    """Options of the inter-fibre hydrodynamics.
+
+    tol : float
+        Relative accuracy of the Ewald sum (`core.ewald.ewald_rpy_velocities`),
+        in [1e-12, 1e-1].
+    rtol : float
+        GMRES stops when the residual ``|u - T(u)|`` is at most ``rtol`` times
+        ``|T(u)|``; in (0, 1).
+    max_iter : int
+        GMRES iterations per step; more stops the run with an error.
+    """
+
+    tol: float = 1e-3
+    rtol: float = 1e-3
+    max_iter: int = 40
+
+    def __post_init__(self):
+        if not (isinstance(self.tol, (int, float)) and 1e-12 <= self.tol <= 1e-1):
+            raise ValueError(f"hydrodynamics.tol must be in [1e-12, 1e-1], got {self.tol!r}")
+        if not (isinstance(self.rtol, (int, float)) and 0.0 < self.rtol < 1.0):
+            raise ValueError(f"hydrodynamics.rtol must be in (0, 1), got {self.rtol!r}")
+        if (isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int)
+                or self.max_iter < 1):
+            raise ValueError(f"hydrodynamics.max_iter must be an integer >= 1, "
+                             f"got {self.max_iter!r}")
+
+
+@njit(cache=True, error_model="numpy")
+def _dot(a, b):
+    """a . b summed in index order (no threads: the same bits everywhere)."""
+    s = 0.0
+    for i in range(a.size):
+        s += a[i] * b[i]
+    return s
+
+
+class HydrodynamicStep:
+    """Steps a `Simulation` with inter-fibre hydrodynamics (module docstring).
+
+    Parameters
+    ----------
+    sim : Simulation
+        A simulation in a periodic box (``box`` given, ``volume = box**3``).
+    options : Hydrodynamics
+
+    `Simulation(hydrodynamics=Hydrodynamics(...))` makes one, and its
+    ``step`` then calls this one's; ``step()`` returns what
+    `Simulation.local_step` returns.
+    Counters: ``gmres_iterations``, ``local_steps`` (all local steps,
+    trials included), ``steps``, ``ewald_seconds``, ``local_seconds``;
+    ``last_residual``, ``last_induced`` (the coupled velocity u_I at the
+    nodes, (n_fibres, N + 1, 3)) and ``last_hessenberg``.
+    """
+
+    def __init__(self, sim, options: Hydrodynamics | None = None):
+        options = Hydrodynamics() if options is None else options
+        if not isinstance(options, Hydrodynamics):
+            raise TypeError(f"options must be a Hydrodynamics, got {type(options).__name__}")
+        if sim.box is None:
+            raise ValueError("inter-fibre hydrodynamics needs a periodic box (Simulation box)")
+        if not math.isclose(sim.volume, sim.box ** 3, rel_tol=1e-12):
+            raise ValueError(f"inter-fibre hydrodynamics: the stress volume {sim.volume} must "
+                             f"be the box volume {sim.box ** 3}")
+        if sim.extra_velocity is not None:
+            raise ValueError("inter-fibre hydrodynamics sets Simulation.extra_velocity; it "
+                             "must be unset")
+        self.sim = sim
+        self.options = options
+        d = sim.disc
+        w = np.asarray(d.w_up, dtype=float)
+        E = np.asarray(d.E_up, dtype=float)
+        self._spread = np.ascontiguousarray(w[:, None] * (E @ np.linalg.inv(d.W)))
+        self._interp = np.ascontiguousarray(E)
+        self._fit = np.ascontiguousarray(np.linalg.solve(E.T @ (w[:, None] * E), E.T * w))
+        n_up = E.shape[0]
+        self._groups = np.repeat(np.arange(sim.n_fibres, dtype=np.int64), n_up)
+        self._u = np.zeros((sim.n_fibres, E.shape[1], 3))
+        self.gmres_iterations = 0
+        self.local_steps = 0
+        self.steps = 0
+        self.last_residual = 0.0
+        self.last_induced = self._u
+        #: wall seconds in Ewald sums and in local steps (trials included)
+        self.ewald_seconds = 0.0
+        self.local_seconds = 0.0
+        #: the Arnoldi Hessenberg matrix of the last GMRES solve (k + 1, k):
+        #: its square part's eigenvalues are Ritz values of I - J
+        self.last_hessenberg = np.zeros((1, 0))
+
+    # ------------------------------------------------------------ operator
+    def induced_velocity(self, X, F, strain: float) -> np.ndarray:
+        """u_I at the nodes (n_fibres, N + 1, 3) for nodal forces ``F`` on the
+        fibres at node positions ``X`` and Lees-Edwards strain ``strain``."""
+        sim = self.sim
+        X_up = np.einsum("qj,fjc->fqc", self._interp, X)
+        F_up = np.einsum("qj,fjc->fqc", self._spread, F)
+        t0 = _time.perf_counter()
+        u = ewald_rpy_velocities(X_up.reshape(-1, 3), F_up.reshape(-1, 3), box=sim.box,
+                                 strain=strain, radius=sim.radius,
+                                 viscosity=sim.mobility.viscosity, tol=self.options.tol,
+                                 groups=self._groups)
+        self.ewald_seconds += _time.perf_counter() - t0
+        return np.einsum("jq,fqc->fjc", self._fit, u.reshape(X_up.shape))
+
+    def _total_force(self) -> np.ndarray:
+        sim = self.sim
+        return sim.last_forces.sum(axis=1) + sim.last_external_force
+
+    # ---------------------------------------------------------------- step
+    def step(self):
+        sim = self.sim
+        opts = self.options
+        state = sim.get_state()
+        min_dist = sim.min_steric_distance
+        X_a, t_a = sim.assembly_configuration()
+        g_a = sim.flow.strain(t_a)
+        shape = self._u.shape
+
+        def local_step(u):
+            sim.set_state(state)
+            sim.min_steric_distance = min_dist
+            sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
+            self.local_steps += 1
+            t0 = _time.perf_counter()
+            self._out = sim.local_step()
+            self.local_seconds += _time.perf_counter() - t0
+
+        def T(u):
+            local_step(u)
+            return self.induced_velocity(X_a, self._total_force(), g_a).ravel()
+
+        x0 = self._u.ravel().copy()
+        Tx0 = T(x0)
+        r0 = Tx0 - x0
+        scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
+        beta = math.sqrt(_dot(r0, r0))
+        self.last_residual = beta / scale
+        if beta <= opts.rtol * scale:
+            # the trial from the previous velocity is the step: keep it
+            return self._finish(x0.reshape(shape))
+        m = opts.max_iter
+        n = x0.size
+        Q = np.empty((m + 1, n))
+        H = np.zeros((m + 1, m))
+        Hraw = np.zeros((m + 1, m))
+        cs = np.zeros(m)
+        sn = np.zeros(m)
+        e = np.zeros(m + 1)
+        e[0] = beta
+        Q[0] = r0 / beta
+        k_done = 0
+        converged = False
+        for k in range(m):
+            # J v = T(x0 + v) - T(x0); the system matrix is I - J
+            w = Q[k] - (T(x0 + Q[k]) - Tx0)
+            for i in range(k + 1):                      # modified Gram-Schmidt
+                H[i, k] = _dot(Q[i], w)
+                w -= H[i, k] * Q[i]
+            H[k + 1, k] = math.sqrt(_dot(w, w))
+            if H[k + 1, k] > 0.0:
+                Q[k + 1] = w / H[k + 1, k]
+            Hraw[:k + 2, k] = H[:k + 2, k]
+            for i in range(k):                          # earlier Givens rotations
+                a, b = H[i, k], H[i + 1, k]
+                H[i, k] = cs[i] * a + sn[i] * b
+                H[i + 1, k] = -sn[i] * a + cs[i] * b
+            a, b = H[k, k], H[k + 1, k]
+            r = math.hypot(a, b)
+            cs[k], sn[k] = (a / r, b / r) if r > 0.0 else (1.0, 0.0)
+            H[k, k] = r
+            H[k + 1, k] = 0.0
+            e[k + 1] = -sn[k] * e[k]
+            e[k] = cs[k] * e[k]
+            k_done = k + 1
+            self.gmres_iterations += 1
+            log.debug("GMRES %d: relative residual %.3e", k_done, abs(e[k + 1]) / scale)
+            if abs(e[k + 1]) <= opts.rtol * scale or H[k, k] == 0.0:
+                converged = True
+                break
+        y = np.zeros(k_done)
+        for i in range(k_done - 1, -1, -1):              # back substitution
+            y[i] = (e[i] - _dot(H[i, i + 1:k_done].copy(), y[i + 1:k_done].copy())) / H[i, i]
+        x = x0.copy()
+        for i in range(k_done):
+            x += y[i] * Q[i]
+        self.last_residual = abs(e[k_done]) / scale
+        self.last_hessenberg = Hraw[:k_done + 1, :k_done].copy()
+        if not converged:
+            from .options import FibreBlowUp
+
+            sim.set_state(state)
+            sim.extra_velocity = None
+            raise FibreBlowUp(sim.step_count, sim.time, -1,
+                              f"the hydrodynamic GMRES did not converge in {m} iterations "
+                              f"(relative residual {self.last_residual:.2e}, rtol "
+                              f"{opts.rtol:g})")
+        local_step(x)
+        return self._finish(x.reshape(shape))
+
+    def _finish(self, u):
+        """The last local step was taken with ``u``: it is the step."""
+        self._u = u.copy()
+        self.last_induced = self._u
+        self.steps += 1
+        return self._out

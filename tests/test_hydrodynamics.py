@@ -1,0 +1,179 @@
+"""The coupled step with inter-fibre hydrodynamics (dynamics.hydrodynamics)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import fibrenet
+from fibrenet.core.chebyshev import discretisation
+from fibrenet.dynamics.hydrodynamics import Hydrodynamics, HydrodynamicStep
+
+A = 0.008
+MU = 1.0
+#: Hasimoto's constant: a point force F in a simple cubic lattice of side L,
+#: with the mean force balanced by a pressure gradient, moves with
+#: F / (8 pi mu) (...) - HASIMOTO F / (6 pi mu L) + O(a^2 / L^3) through its images
+HASIMOTO = 2.837297
+
+
+def _pair(d, box, n_tangent=6, ei=1.0, **kw):
+    """Two straight vertical fibres (along z) a distance d apart in x, under
+    a uniform force density -1 along z (sedimentation), no background flow."""
+    mid = np.array([[0.5 * box - 0.5 * d, 0.5 * box, 0.5 * box],
+                    [0.5 * box + 0.5 * d, 0.5 * box, 0.5 * box]])
+    X = fibrenet.straight_fibres(mid, np.array([[0.0, 0.0, 1.0]] * 2), n_tangent)
+    disc = discretisation(n_tangent)
+    gravity = np.zeros_like(X)
+    gravity[..., 2] = -(disc.W @ np.ones(n_tangent + 1))
+    opts = dict(radius=A, bending_stiffness=ei, dt=1e-3, box=box,
+                external_force=lambda X, t: gravity.copy())
+    opts.update(kw)
+    return fibrenet.Simulation(X, **opts)
+
+
+def _stokeslet_line(x, Y, f, w):
+    """Free-space velocity at x of point forces f at Y with weights w
+    (Oseen tensor, mu = 1)."""
+    u = np.zeros(3)
+    for y, fy, wy in zip(Y, f, w):
+        r = x - y
+        rn = np.linalg.norm(r)
+        u += wy * (fy / rn + r * (r @ fy) / rn ** 3) / (8 * math.pi * MU)
+    return u
+
+
+def test_induced_velocity_of_a_partner_fibre_is_its_stokeslet_line_plus_hasimoto():
+    """u_I on fibre 0 from fibre 1 (d = 0.2, box 10): the free-space Stokeslet
+    line of fibre 1's force density, integrated independently with 400
+    Gauss-Legendre points, plus the lattice monopole term -HASIMOTO (F_0 +
+    F_1) / (6 pi mu L) of both fibres' images.  Neglected: the RPY
+    correction (a^2/d^2 ~ 2e-3 of the partner term), the images' dipole and
+    higher moments (l^2/L^2 ~ 1e-2 of the monopole term), the Ewald error
+    1e-6.  Without the monopole term the difference is the whole 0.030."""
+    box, d = 10.0, 0.2
+    sim = _pair(d, box)
+    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-6))
+    X = sim.positions
+    disc = sim.disc
+    F = np.zeros_like(X)
+    F[..., 2] = -(disc.W @ np.ones(disc.n_tangent + 1))       # total force -1 per fibre
+    u = hs.induced_velocity(X, F, 0.0)
+    # reference at fibre 0's middle node: fibre 1 uniform density -1 along z
+    xg, wg = np.polynomial.legendre.leggauss(400)
+    s = 0.5 * xg
+    Y = X[1, 0] + (s + 0.5)[:, None] * np.array([0.0, 0.0, 1.0])
+    f = np.tile([0.0, 0.0, -1.0], (400, 1))
+    k = disc.n_tangent // 2                                 # the middle node (N even)
+    x = X[0, k]
+    ref = _stokeslet_line(x, Y, f, 0.5 * wg)
+    ref[2] += -HASIMOTO * (-2.0) / (6 * math.pi * MU * box)
+    partner = abs(ref[2] + HASIMOTO * (-2.0) / (6 * math.pi * MU * box))
+    monopole = HASIMOTO * 2.0 / (6 * math.pi * MU * box)
+    assert abs(u[0, k, 2] - ref[2]) <= 2e-3 * partner + 1e-2 * monopole
+    assert np.abs(u[0, k, :2]).max() <= 1e-3 * partner
+
+
+def test_coupled_step_solves_the_dense_system():
+    """A sedimenting pair, d = 0.1 in a box of 2: the GMRES velocity equals
+    the solution of (I - J) u = T(0) with J assembled densely column by column
+    from the same map T(u) = M_I F(u), to the round-off of the tight
+    tolerances (GMRES 1e-10, PCG and Ewald 1e-12) times cond(I - J)."""
+    def make():
+        return _pair(0.1, 2.0, n_tangent=4)
+
+    sim = make()
+    sim.step()
+    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-12, rtol=1e-10, max_iter=60))
+    state = sim.get_state()
+    X_a, t_a = sim.assembly_configuration()
+    shape = hs.last_induced.shape
+    n = int(np.prod(shape))
+
+    def T(u):
+        sim.set_state(state)
+        sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
+        sim.step()
+        F = sim.last_forces.sum(axis=1) + sim.last_external_force
+        return hs.induced_velocity(X_a, F, 0.0).ravel()
+
+    T0 = T(np.zeros(n))
+    J = np.empty((n, n))
+    for c in range(n):
+        e = np.zeros(n)
+        e[c] = 1.0
+        J[:, c] = T(e) - T0
+    M = np.eye(n) - J
+    u_ref = np.linalg.solve(M, T0)
+    sim.set_state(state)
+    sim.extra_velocity = None
+    hs.step()
+    u = hs.last_induced.ravel()
+    cond = np.linalg.cond(M)
+    assert hs.gmres_iterations <= n
+    assert np.abs(u - u_ref).max() <= 1e-9 * cond * np.abs(u_ref).max()
+    # the pair sediments faster than the local model alone moves it
+    assert u_ref.reshape(shape)[..., 2].mean() < 0.0
+
+
+def test_far_apart_fibres_approach_the_local_model():
+    """Two sedimenting fibres half a box apart: the interaction decays as 1/L
+    (the images' monopole and the partner's Stokeslet both scale so), so the
+    coupled step's velocity approaches the local one; the induced velocity
+    halves when the box doubles: point forces in a lattice scale exactly as
+    F / (mu L), fibres of length l add O(l^2 / L^2) = 6% at L = 4."""
+    mags = []
+    for box in (4.0, 8.0):
+        sim = _pair(0.5 * box, box, hydrodynamics=Hydrodynamics(tol=1e-8, rtol=1e-8))
+        ref = _pair(0.5 * box, box)
+        ref.step()
+        sim.step()
+        du = np.abs(sim.positions - ref.positions).max() / sim.dt
+        mags.append((np.abs(sim.hydrodynamics.last_induced).max(), du))
+    (u4, d4), (u8, d8) = mags
+    assert 1.9 <= u4 / u8 <= 2.1
+    assert 1.9 <= d4 / d8 <= 2.1
+
+
+def test_options_and_setup_are_checked():
+    for bad in (dict(tol=0.0), dict(tol=0.5), dict(rtol=0.0), dict(rtol=1.0),
+                dict(max_iter=0), dict(max_iter=2.5)):
+        with pytest.raises(ValueError, match="hydrodynamics"):
+            Hydrodynamics(**bad)
+    X = fibrenet.straight_fibres(np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0, 0]]), 4)
+    with pytest.raises(ValueError, match="periodic box"):
+        HydrodynamicStep(fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3))
+    with pytest.raises(ValueError, match="volume"):
+        HydrodynamicStep(fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3,
+                                             box=1.0, volume=2.0))
+    with pytest.raises(TypeError, match="Hydrodynamics"):
+        HydrodynamicStep(fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3,
+                                             box=1.0), {"tol": 1e-3})
+
+
+def test_sheared_network_step_does_not_depend_on_the_thread_count():
+    """A sheared random network with implicit links: three coupled steps give
+    the same bits on 1 and 2 threads (GMRES inner products in index order,
+    a thread-independent Ewald sum and local step)."""
+    import numba
+
+    from fibrenet.networks.random import random_network
+
+    net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
+    n0 = numba.get_num_threads()
+    out = []
+    try:
+        for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(t)
+            sim = fibrenet.Simulation(
+                net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
+                crosslink_stiffness=800.0, box=1.0, link_scheme="implicit",
+                time_scheme="bdf2", flow=fibrenet.OscillatoryShear(1.0),
+                hydrodynamics=Hydrodynamics(tol=1e-4, rtol=1e-6))
+            stress = [np.concatenate([f.ravel(), o.ravel()]) for f, o in
+                      (sim.step() for _ in range(3))]
+            out.append((np.array(stress), sim.positions, sim.hydrodynamics.gmres_iterations))
+    finally:
+        numba.set_num_threads(n0)
+    assert out[0][2] == out[1][2] > 0
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
