@@ -92,7 +92,6 @@ def main():
         except FibreBlowUp as exc:
             ok = False
             print(f"# step {k}: {exc}")
-            break
         wall = time.perf_counter() - t0
         ritz = np.linalg.eigvals(hs.last_hessenberg[:-1]) if hs.last_hessenberg.size else []
         rr = f"{min(ritz.real):.3g}..{max(ritz.real):.3g}" if len(ritz) else "-"
@@ -101,6 +100,8 @@ def main():
               f"{wall:.2f} | {hs.ewald_seconds - e0:.2f} | {hs.local_seconds - l0:.2f} | "
               f"{wall / t_local:.0f} | {hs.last_residual:.1e} | {rr} | "
               f"{np.sqrt(np.mean(np.sum(u ** 2, axis=-1))) / v_rms:.2f} |", flush=True)
+        if not ok:
+            break
 
 
 if __name__ == "__main__":

@@ -193,6 +193,33 @@ def test_random_network_geometry_and_links():
     assert np.all(fixed.rest_lengths == 0.02)
 
 
+def test_random_network_with_a_clearance_keeps_fibres_apart():
+    """clearance > 0: no two fibres (any periodic image) closer than it, by a
+    brute-force segment distance over all pairs and the 27 nearest images;
+    without it the same density has closer pairs."""
+    import itertools
+
+    from fibrenet.networks.placement import segment_distances
+
+    def closest(net):
+        X = net.positions
+        a0, a1 = X[:, 0], X[:, -1]
+        best = np.inf
+        for i, j in itertools.combinations(range(net.n_fibres), 2):
+            for shift in itertools.product((-1, 0, 1), repeat=3):
+                s = net.box * np.array(shift, dtype=float)
+                best = min(best, float(segment_distances(a0[i], a1[i], a0[j] + s, a1[j] + s)))
+        return best
+
+    kw = dict(box=1.04, n_tangent=6, seed=5, link_cutoff=0.1)
+    clear = random_network(40, clearance=0.03, **kw)
+    assert closest(clear) >= 0.03
+    assert closest(random_network(40, **kw)) < 0.03
+    assert clear.n_links > 0
+    with pytest.raises(ValueError, match="clearance"):
+        random_network(40, clearance=-1.0, **kw)
+
+
 def test_random_network_greedy_matching_is_maximal_by_distance():
     # brute force over all site pairs: every candidate pair not linked must
     # have a site already taken by a link at most as long

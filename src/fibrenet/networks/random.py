@@ -34,7 +34,7 @@ def _greedy_links(order_a, order_b):
 def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_uniform: int = 3,
                    length: float = 1.0, radius: float = 0.008, link_cutoff: float = 0.06,
                    rest_length="initial", seed: int = 0,
-                   group_fraction: float = 0.5) -> Network:
+                   group_fraction: float = 0.5, clearance: float = 0.0) -> Network:
     """Straight fibres at random, cross-linked at close binding sites.
 
     Parameters
@@ -60,6 +60,12 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
     group_fraction : float
         Fraction of fibres (rounded to the nearest integer count) chosen at
         random and labelled group 1; the rest are group 0.
+    clearance : float
+        If positive, the fibres are placed one by one and a candidate that
+        comes closer than this to a placed fibre (any periodic image) is
+        drawn again (`fibrenet.networks.placement.clear_placement`); the
+        random draws then differ from those of ``clearance = 0``, the
+        default, which places every fibre independently.
 
     Returns
     -------
@@ -96,11 +102,19 @@ def random_network(n_fibres: int, box: float = 1.5, n_tangent: int = 12, n_unifo
 
     disc = discretisation(n_tangent, n_uniform, length)
     rng = np.random.default_rng(seed)
-    mid = rng.uniform(0.0, box, size=(n_fibres, 3))
-    p = rng.standard_normal(size=(n_fibres, 3))
-    norm = np.linalg.norm(p, axis=1, keepdims=True)
-    # a zero Gaussian vector has probability zero; guard anyway
-    p = np.where(norm > 0, p / np.where(norm > 0, norm, 1.0), np.array([1.0, 0.0, 0.0]))
+    clearance = float(clearance)
+    if not (math.isfinite(clearance) and clearance >= 0.0):
+        raise ValueError(f"clearance must be finite and >= 0, got {clearance!r}")
+    if clearance > 0.0:
+        from .placement import clear_placement
+
+        mid, p = clear_placement(n_fibres, box, length, clearance, rng)
+    else:
+        mid = rng.uniform(0.0, box, size=(n_fibres, 3))
+        p = rng.standard_normal(size=(n_fibres, 3))
+        norm = np.linalg.norm(p, axis=1, keepdims=True)
+        # a zero Gaussian vector has probability zero; guard anyway
+        p = np.where(norm > 0, p / np.where(norm > 0, norm, 1.0), np.array([1.0, 0.0, 0.0]))
     X = mid[:, None, :] + (disc.s_position - 0.5 * disc.length)[None, :, None] * p[:, None, :]
     groups = np.zeros(n_fibres, dtype=np.int64)
     n1 = int(round(group_fraction * n_fibres))
