@@ -2,7 +2,8 @@
 (prints a table).
 
 A network (a file, or `random_network(n, box=1.5, n_tangent=9, seed=5,
-link_cutoff=0.1)` for ``--random n``) at the workflow's settings (BDF2,
+link_cutoff, clearance)` for ``--random n [--cutoff 0.1] [--clearance 0]``;
+``--cutoff 0`` gives free fibres) at the workflow's settings (BDF2,
 dt = 2e-3, implicit links, K_c = 800, finite part, l_p/l = 10, flow x) is
 sheared with the local model for ``--warmup`` steps; then ``--steps`` steps
 are taken from that state with `Simulation(hydrodynamics=Hydrodynamics(tol,
@@ -47,6 +48,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("network", nargs="?")
     ap.add_argument("--random", type=int)
+    ap.add_argument("--cutoff", type=float, default=0.1, help="link cutoff of --random")
+    ap.add_argument("--clearance", type=float, default=0.0, help="clearance of --random")
     ap.add_argument("--amplitude", type=float, default=1.0)
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--steps", type=int, default=3)
@@ -55,8 +58,9 @@ def main():
     ap.add_argument("--max-iter", type=int, default=200)
     args = ap.parse_args()
     if args.random:
-        net = random_network(args.random, box=1.5, n_tangent=9, seed=5, link_cutoff=0.1)
-        name = f"random {args.random}"
+        net = random_network(args.random, box=1.5, n_tangent=9, seed=5,
+                             link_cutoff=args.cutoff, clearance=args.clearance)
+        name = f"random {args.random} (clearance {args.clearance})"
     else:
         net = Network.load(args.network)
         name = args.network
