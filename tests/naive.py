@@ -382,3 +382,14 @@ def rpy_lattice_sum(points, forces, box, strain, a, mu, eta=None):
 
 #: Hasimoto's (1959) constant of the simple cubic lattice of point forces
 HASIMOTO_SC = 2.8372974794806
+
+
+def nonaffine_moves(tau, xmp, tau_new, xmp_new, chi, dg):
+    """Largest node displacement off the affine shear (flow x, gradient y,
+    strain change dg) per fibre, from positions X = chi [tau; X_mp]."""
+    n_tan = tau.shape[1]
+    X0 = np.einsum("jk,fka->fja", chi[:, :n_tan], tau) + xmp[:, None, :]
+    X1 = np.einsum("jk,fka->fja", chi[:, :n_tan], tau_new) + xmp_new[:, None, :]
+    d = X1 - X0
+    d[..., 0] -= dg * X0[..., 1]
+    return np.linalg.norm(d, axis=2).max(axis=1)

@@ -11,6 +11,7 @@ a link to half the box or more, or gave a non-finite stress
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
 from ..core.link_kernels import link_vectors_into
 from ..core.timestep import STATUS_NONFINITE, STATUS_OK, positions_from_state
@@ -28,6 +29,37 @@ def check_status(status: np.ndarray, step: int, t0: float) -> None:
         raise FibreBlowUp(step, t0, f, reason)
 
 
+@njit(parallel=True, cache=True, error_model="numpy")
+def _nonaffine_moves(tau, xmp, tau_new, xmp_new, chi, dg, out):
+    """out[f]: the largest distance a node of fibre f moved off the affine
+    flow (flow x, gradient y, strain change dg) from (tau, xmp) to
+    (tau_new, xmp_new).  Each fibre writes its own entry (a maximum: the
+    same value on any number of threads)."""
+    nf = tau.shape[0]
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    for f in prange(nf):
+        best = 0.0
+        for j in range(n_pos):
+            x0 = np.empty(3)
+            x1 = np.empty(3)
+            for a in range(3):
+                acc0 = xmp[f, a]
+                acc1 = xmp_new[f, a]
+                for k in range(n_tan):
+                    acc0 += chi[j, k] * tau[f, k, a]
+                    acc1 += chi[j, k] * tau_new[f, k, a]
+                x0[a] = acc0
+                x1[a] = acc1
+            dx = x1[0] - x0[0] - dg * x0[1]
+            dy = x1[1] - x0[1]
+            dz = x1[2] - x0[2]
+            m = np.sqrt(dx * dx + dy * dy + dz * dz)
+            if best == best and not m <= best:     # a NaN is kept
+                best = m
+        out[f] = best
+
+
 def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other) -> None:
     """`FibreBlowUp` if the step of ``sim`` from its current state to
     ``(tau_new, xmp_new)`` (strain g0 -> g1) moved a node too far from the
@@ -38,11 +70,8 @@ def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other) -> 
         bad = ~(np.isfinite(tau_new).all(axis=(1, 2)) & np.isfinite(xmp_new).all(axis=1))
         raise FibreBlowUp(step, t0, int(np.flatnonzero(bad)[0]), "non-finite position")
     chi = sim.disc.chi
-    X0 = positions_from_state(sim.tau, sim.xmp, chi)
-    X1 = positions_from_state(tau_new, xmp_new, chi)
-    dX = X1 - X0
-    dX[..., 0] -= (g1 - g0) * X0[..., 1]         # the affine part (flow x, gradient y)
-    move = np.sqrt(np.einsum("fja,fja->fj", dX, dX)).max(axis=1)
+    move = np.empty(tau_new.shape[0])
+    _nonaffine_moves(sim.tau, sim.xmp, tau_new, xmp_new, chi, g1 - g0, move)
     bound = sim.max_step_displacement * sim.disc.length
     if not move.max() <= bound:
         f = int(np.argmax(np.where(np.isfinite(move), move, np.inf)))
@@ -52,6 +81,7 @@ def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other) -> 
     lk = sim.links
     if lk is not None and len(lk):
         r = np.empty((len(lk), 3))
+        X1 = positions_from_state(tau_new, xmp_new, chi)
         link_vectors_into(X1, sim.disc.R_uniform, lk.fibres, lk.sites, lk.shifts, sim.box, g1, r)
         length = np.sqrt(np.einsum("la,la->l", r, r))
         if not length.max() < 0.5 * sim.box:
