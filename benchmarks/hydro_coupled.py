@@ -56,6 +56,8 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-3)
     ap.add_argument("--max-iter", type=int, default=200)
+    ap.add_argument("--radius", type=float,
+                    help="blob radius of the inter-fibre sum (default twice the fibre radius)")
     args = ap.parse_args()
     if args.random:
         net = random_network(args.random, box=1.5, n_tangent=9, seed=5,
@@ -78,9 +80,11 @@ def main():
     V[..., 0] -= local.flow.strain_rate(local.time) * X[..., 1]
     v_rms = np.sqrt(np.mean(np.sum(V ** 2, axis=-1)))
     sim = build(net, args.amplitude,
-                Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=args.max_iter))
+                Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=args.max_iter,
+                              radius=args.radius))
     print(f"# {name}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
-          f"{args.amplitude}, Ewald tol {args.tol}, GMRES rtol {args.rtol}; local step "
+          f"{args.amplitude}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
+          f"{sim.hydrodynamics.radius}; local step "
           f"{t_local * 1e3:.1f} ms")
     print("| step | GMRES its | wall s | Ewald s | local s | ratio to a local step | "
           "residual | Ritz values of I - J (min..max of the real parts) | rms u_I / rms V |")

@@ -53,7 +53,7 @@ def test_induced_velocity_of_a_partner_fibre_is_its_stokeslet_line_plus_hasimoto
     1e-6.  Without the monopole term the difference is the whole 0.030."""
     box, d = 10.0, 0.2
     sim = _pair(d, box)
-    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-6))
+    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-6, radius=A))
     X = sim.positions
     disc = sim.disc
     F = np.zeros_like(X)
@@ -135,9 +135,51 @@ def test_far_apart_fibres_approach_the_local_model():
     assert 1.9 <= d4 / d8 <= 2.1
 
 
+def _dense_system(radius, separation, angle_deg, n_tangent=9):
+    """I - J assembled column by column for two free fibres crossing at
+    ``angle_deg`` with their centres ``separation`` apart (box 1.5, no flow)."""
+    th = math.radians(angle_deg)
+    mid = np.array([[0.75, 0.75, 0.75], [0.75, 0.75, 0.75 + separation]])
+    X = fibrenet.straight_fibres(mid, np.array([[1.0, 0, 0], [math.cos(th), math.sin(th), 0]]),
+                                 n_tangent)
+    sim = fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3, box=1.5)
+    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-8, radius=radius))
+    state = sim.get_state()
+    X_a, _ = sim.assembly_configuration()
+    shape = hs.last_induced.shape
+    n = int(np.prod(shape))
+
+    def T(u):
+        sim.set_state(state)
+        sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
+        sim.step()
+        return hs.induced_velocity(X_a, sim.last_forces.sum(axis=1) + sim.last_external_force,
+                                   0.0).ravel()
+
+    T0 = T(np.zeros(n))
+    J = np.empty((n, n))
+    for c in range(n):
+        e = np.zeros(n)
+        e[c] = 1.0
+        J[:, c] = T(e) - T0
+    return np.eye(n) - J
+
+
+def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
+    """Two fibres 5 degrees apart, centres a apart: with blobs of the fibre
+    radius the coupled system has an eigenvalue with negative real part
+    (measured -0.27: the combined mobility is indefinite), with blobs of 2a
+    (the default) all real parts are positive (measured 0.18); a
+    perpendicular crossing is positive with either (0.77)."""
+    low = lambda M: np.linalg.eigvals(M).real.min()
+    assert low(_dense_system(A, A, 5.0)) < -0.1
+    assert low(_dense_system(None, A, 5.0)) > 0.1
+    assert low(_dense_system(A, A, 90.0)) > 0.5
+
+
 def test_options_and_setup_are_checked():
     for bad in (dict(tol=0.0), dict(tol=0.5), dict(rtol=0.0), dict(rtol=1.0),
-                dict(max_iter=0), dict(max_iter=2.5)):
+                dict(max_iter=0), dict(max_iter=2.5), dict(radius=0.0), dict(radius=-1.0)):
         with pytest.raises(ValueError, match="hydrodynamics"):
             Hydrodynamics(**bad)
     X = fibrenet.straight_fibres(np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0, 0]]), 4)

@@ -8,8 +8,8 @@ fluid,
     U = u_0 + u_I + M_f F_f,      u_I = M_I F,
 
 where ``M_I`` is the periodic Lees-Edwards Rotne-Prager-Yamakawa sum of
-`fibrenet.core.ewald` over blobs of the fibre radius on each fibre's
-upsampled grid, minus each fibre's own free-space sum (already in M_f, so
+`fibrenet.core.ewald` over blobs on each fibre's upsampled grid (radius 2a
+by default, `Hydrodynamics.radius`), minus each fibre's own free-space sum (already in M_f, so
 nothing is counted twice).  The forces are the fibres' total forces on the
 fluid (constraint, bending, links, sterics), spread from the nodes to the
 upsampled grid as a density (``F_up = w_up E_up W^-1 F``, which keeps each
@@ -65,11 +65,20 @@ class Hydrodynamics:
         ``|T(u)|``; in (0, 1).
     max_iter : int
         GMRES iterations per step; more stops the run with an error.
+    radius : float, optional
+        Radius of the RPY blobs of the inter-fibre sum; default twice the
+        fibre radius (docs/decisions.md D31).  With blobs of the fibre
+        radius, two nearly parallel fibres closer than about 2a give the
+        local slender-body mobility plus the inter-fibre sum a negative
+        eigenvalue (a force that does negative work); blobs of 2a keep it
+        positive.  Beyond a few radii the sum is the same to
+        O(radius^2 / r^2).
     """
 
     tol: float = 1e-3
     rtol: float = 1e-3
     max_iter: int = 40
+    radius: float | None = None
 
     def __post_init__(self):
         if not (isinstance(self.tol, (int, float)) and 1e-12 <= self.tol <= 1e-1):
@@ -80,6 +89,9 @@ class Hydrodynamics:
                 or self.max_iter < 1):
             raise ValueError(f"hydrodynamics.max_iter must be an integer >= 1, "
                              f"got {self.max_iter!r}")
+        if self.radius is not None and not (isinstance(self.radius, (int, float))
+                                            and math.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"hydrodynamics.radius must be positive, got {self.radius!r}")
 
 
 @njit(cache=True, error_model="numpy")
@@ -123,6 +135,8 @@ class HydrodynamicStep:
                              "must be unset")
         self.sim = sim
         self.options = options
+        self._radius = (float(options.radius) if options.radius is not None
+                        else 2.0 * sim.radius)
         d = sim.disc
         w = np.asarray(d.w_up, dtype=float)
         E = np.asarray(d.E_up, dtype=float)
@@ -144,6 +158,11 @@ class HydrodynamicStep:
         #: its square part's eigenvalues are Ritz values of I - J
         self.last_hessenberg = np.zeros((1, 0))
 
+    @property
+    def radius(self) -> float:
+        """Radius of the blobs of the inter-fibre sum."""
+        return self._radius
+
     # ------------------------------------------------------------ operator
     def induced_velocity(self, X, F, strain: float) -> np.ndarray:
         """u_I at the nodes (n_fibres, N + 1, 3) for nodal forces ``F`` on the
@@ -153,7 +172,7 @@ class HydrodynamicStep:
         F_up = np.einsum("qj,fjc->fqc", self._spread, F)
         t0 = _time.perf_counter()
         u = ewald_rpy_velocities(X_up.reshape(-1, 3), F_up.reshape(-1, 3), box=sim.box,
-                                 strain=strain, radius=sim.radius,
+                                 strain=strain, radius=self._radius,
                                  viscosity=sim.mobility.viscosity, tol=self.options.tol,
                                  groups=self._groups)
         self.ewald_seconds += _time.perf_counter() - t0

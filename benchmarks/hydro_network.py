@@ -1,0 +1,90 @@
+"""The moduli of a constructed network with and without inter-fibre
+hydrodynamics, one cycle each from the same periodic state (prints a table).
+
+The network is sheared with the local model at the workflow's settings
+(BDF2, dt = 2e-3, implicit links, K_c = 800, finite part, flow x, EI of
+``--ei``) for ``--local-cycles`` cycles; from that state, one more cycle is
+run twice: with the local model, and with the coupled inter-fibre
+hydrodynamics (`Hydrodynamics(tol, rtol, radius)`).  The table gives G'_1 =
+b_1, G''_1 = a_1 of sigma_xy / gamma_0 and I3/I1 of the last local cycle
+before the split and of both continuations, and the GMRES iterations per
+step.
+
+    NUMBA_NUM_THREADS=1 python benchmarks/hydro_network.py NETWORK.nc --amplitude A \\
+        [--ei 6.557] [--local-cycles 2] [--tol 1e-3] [--rtol 1e-2] [--radius 0.016]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+
+import numpy as np
+
+from fibrenet.analysis.rheology import fourier_coefficients
+from fibrenet.dynamics.flow import OscillatoryShear
+from fibrenet.dynamics.hydrodynamics import Hydrodynamics
+from fibrenet.dynamics.simulation import Mobility, Simulation
+from fibrenet.networks.network import Network
+
+
+def build(net, amplitude, ei, hydrodynamics=None):
+    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
+             "rest_lengths": net.rest_lengths}
+    return Simulation(net.positions, radius=net.radius,
+                      bending_stiffness=np.full(net.n_fibres, ei), dt=2e-3,
+                      flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
+                      length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
+                      links=links, crosslink_stiffness=800.0, box=net.box,
+                      link_scheme="implicit", time_scheme="bdf2", sample_interval=0.01,
+                      hydrodynamics=hydrodynamics)
+
+
+def moduli(ds, amplitude):
+    c = fourier_coefficients(ds.time.values, ds.stress.values[:, 0, 1], amplitude,
+                             n_cycles=1, n_modes=5)
+    return c.b[1], c.a[1], c.magnitude[3] / c.magnitude[1]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("network")
+    ap.add_argument("--amplitude", type=float, required=True)
+    ap.add_argument("--ei", type=float, default=6.557)
+    ap.add_argument("--local-cycles", type=int, default=2)
+    ap.add_argument("--tol", type=float, default=1e-3)
+    ap.add_argument("--rtol", type=float, default=1e-2)
+    ap.add_argument("--radius", type=float, default=0.016)
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.INFO, format="# %(message)s")
+    net = Network.load(args.network)
+    amp = args.amplitude
+    local = build(net, amp, args.ei)
+    ds = local.advance(float(args.local_cycles), progress_every=120.0)
+    rows = [("local, cycle %d" % args.local_cycles, *moduli(ds, amp), "-", "-")]
+    state = local.get_state()
+    t_end = float(args.local_cycles + 1)
+    t0 = time.perf_counter()
+    ds = local.advance(t_end)
+    rows.append(("local, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
+                 f"{time.perf_counter() - t0:.0f}", "-"))
+    hyd = Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=100, radius=args.radius)
+    coupled = build(net, amp, args.ei, hydrodynamics=hyd)
+    coupled.set_state(state)
+    t0 = time.perf_counter()
+    ds = coupled.advance(t_end, progress_every=120.0)
+    hs = coupled.hydrodynamics
+    rows.append(("inter-fibre HI, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
+                 f"{time.perf_counter() - t0:.0f}", f"{hs.gmres_iterations / hs.steps:.1f}"))
+    print(f"# {args.network}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
+          f"{amp}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
+          f"{args.radius}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+    print("| run | G'_1 | G''_1 | I3/I1 | wall s | GMRES its / step |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, g1, g2, i31, wall, its in rows:
+        print(f"| {name} | {g1:.5g} | {g2:.5g} | {i31:.4f} | {wall} | {its} |")
+
+
+if __name__ == "__main__":
+    main()
