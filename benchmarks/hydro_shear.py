@@ -11,7 +11,7 @@ hydrodynamics (`Simulation(hydrodynamics=Hydrodynamics(tol, rtol))`).  The
 last cycle gives G'_1 = b_1, G''_1 = a_1 of sigma_xy / gamma_0 and I3/I1.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_shear.py [--fibres 100] [--box 1.04] \\
-        [--cutoff 0.1] [--clearance 0.016] [--cycles 2] [--amplitudes 0.05 1]
+        [--cutoff 0.1] [--clearance 0.016] [--cycles 2] [--amplitudes 0.05 1] [--radius R]
 """
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ def main():
     ap.add_argument("--amplitudes", type=float, nargs="+", default=[0.05, 1.0])
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-3)
+    ap.add_argument("--radius", type=float,
+                    help="blob radius of the inter-fibre sum (default twice the fibre radius)")
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="# %(message)s")
     net = random_network(args.fibres, box=args.box, n_tangent=9, seed=args.seed,
@@ -63,12 +65,13 @@ def main():
     print(f"# {args.fibres} fibres in a box of {args.box} (n l^3 / V = "
           f"{args.fibres / args.box ** 3:.1f}), {len(net.link_fibres)} links, clearance "
           f"{args.clearance}, {args.cycles} cycles, Ewald tol {args.tol}, GMRES rtol "
-          f"{args.rtol}")
+          f"{args.rtol}, blob radius {args.radius or 2 * net.radius}")
     print("| gamma_0 | model | G'_1 | G''_1 | I3/I1 | wall s | GMRES its / step |")
     print("|---:|---|---:|---:|---:|---:|---:|")
     for amp in args.amplitudes:
         for name, hyd in (("local", None),
-                          ("inter-fibre HI", Hydrodynamics(tol=args.tol, rtol=args.rtol))):
+                          ("inter-fibre HI", Hydrodynamics(tol=args.tol, rtol=args.rtol,
+                                                           radius=args.radius))):
             g1, g2, i31, wall, sim = run(net, amp, args.cycles, hyd)
             its = (f"{sim.hydrodynamics.gmres_iterations / sim.hydrodynamics.steps:.1f}"
                    if hyd is not None else "-")
