@@ -11,7 +11,7 @@ a link to half the box or more, or gave a non-finite stress
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..core.link_kernels import link_vectors_into
 from ..core.timestep import STATUS_NONFINITE, STATUS_OK, positions_from_state
@@ -29,31 +29,35 @@ def check_status(status: np.ndarray, step: int, t0: float) -> None:
         raise FibreBlowUp(step, t0, f, reason)
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _nonaffine_moves(tau, xmp, tau_new, xmp_new, chi, dg, out):
     """out[f]: the largest distance a node of fibre f moved off the affine
     flow (flow x, gradient y, strain change dg) from (tau, xmp) to
-    (tau_new, xmp_new).  Each fibre writes its own entry (a maximum: the
-    same value on any number of threads)."""
+    (tau_new, xmp_new), in one pass without temporaries.  Serial: the work
+    (about 10 us for 300 fibres) is below the cost of a parallel region."""
     nf = tau.shape[0]
     n_pos = chi.shape[0]
     n_tan = n_pos - 1
-    for f in prange(nf):
+    for f in range(nf):
         best = 0.0
         for j in range(n_pos):
-            x0 = np.empty(3)
-            x1 = np.empty(3)
-            for a in range(3):
-                acc0 = xmp[f, a]
-                acc1 = xmp_new[f, a]
-                for k in range(n_tan):
-                    acc0 += chi[j, k] * tau[f, k, a]
-                    acc1 += chi[j, k] * tau_new[f, k, a]
-                x0[a] = acc0
-                x1[a] = acc1
-            dx = x1[0] - x0[0] - dg * x0[1]
-            dy = x1[1] - x0[1]
-            dz = x1[2] - x0[2]
+            x0 = xmp[f, 0]
+            y0 = xmp[f, 1]
+            z0 = xmp[f, 2]
+            x1 = xmp_new[f, 0]
+            y1 = xmp_new[f, 1]
+            z1 = xmp_new[f, 2]
+            for k in range(n_tan):
+                c = chi[j, k]
+                x0 += c * tau[f, k, 0]
+                y0 += c * tau[f, k, 1]
+                z0 += c * tau[f, k, 2]
+                x1 += c * tau_new[f, k, 0]
+                y1 += c * tau_new[f, k, 1]
+                z1 += c * tau_new[f, k, 2]
+            dx = x1 - x0 - dg * y0
+            dy = y1 - y0
+            dz = z1 - z0
             m = np.sqrt(dx * dx + dy * dy + dz * dz)
             if best == best and not m <= best:     # a NaN is kept
                 best = m
