@@ -25,23 +25,11 @@ import time
 
 import numpy as np
 
-from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics
 from fibrenet.dynamics.options import FibreBlowUp
-from fibrenet.dynamics.simulation import Mobility, Simulation
 from fibrenet.networks.network import Network
 from fibrenet.networks.random import random_network
-
-
-def build(net, amplitude, hydrodynamics=None):
-    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
-             "rest_lengths": net.rest_lengths}
-    return Simulation(net.positions, radius=net.radius,
-                      bending_stiffness=np.full(net.n_fibres, 6.557), dt=2e-3,
-                      flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
-                      length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
-                      links=links, crosslink_stiffness=800.0, box=net.box,
-                      link_scheme="implicit", time_scheme="bdf2", hydrodynamics=hydrodynamics)
+from hydro_estimate import build
 
 
 def main():
@@ -80,8 +68,8 @@ def main():
     V[..., 0] -= local.flow.strain_rate(local.time) * X[..., 1]
     v_rms = np.sqrt(np.mean(np.sum(V ** 2, axis=-1)))
     sim = build(net, args.amplitude,
-                Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=args.max_iter,
-                              radius=args.radius))
+                hydrodynamics=Hydrodynamics(tol=args.tol, rtol=args.rtol,
+                                            max_iter=args.max_iter, radius=args.radius))
     print(f"# {name}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
           f"{args.amplitude}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
           f"{sim.hydrodynamics.radius}; local step "

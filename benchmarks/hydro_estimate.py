@@ -40,7 +40,9 @@ from fibrenet.dynamics.simulation import Mobility, Simulation
 from fibrenet.networks.network import Network
 
 
-def build(net, amplitude, ei=6.557, dt=2e-3):
+def build(net, amplitude, ei=6.557, dt=2e-3, hydrodynamics=None):
+    """The workflow's shear of ``net`` (BDF2, implicit links, K_c = 800, finite
+    part, flow x, EI ``ei``), optionally with inter-fibre hydrodynamics."""
     links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
              "rest_lengths": net.rest_lengths}
     return Simulation(net.positions, radius=net.radius,
@@ -48,7 +50,7 @@ def build(net, amplitude, ei=6.557, dt=2e-3):
                       flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
                       length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
                       links=links, crosslink_stiffness=800.0, box=net.box,
-                      link_scheme="implicit", time_scheme="bdf2")
+                      link_scheme="implicit", time_scheme="bdf2", hydrodynamics=hydrodynamics)
 
 
 def estimate(sim, net, tol):

@@ -20,25 +20,11 @@ import argparse
 import logging
 import time
 
-import numpy as np
 
 from fibrenet.analysis.rheology import fourier_coefficients
-from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics
-from fibrenet.dynamics.simulation import Mobility, Simulation
 from fibrenet.networks.network import Network
-
-
-def build(net, amplitude, ei, hydrodynamics=None):
-    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
-             "rest_lengths": net.rest_lengths}
-    return Simulation(net.positions, radius=net.radius,
-                      bending_stiffness=np.full(net.n_fibres, ei), dt=2e-3,
-                      flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
-                      length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
-                      links=links, crosslink_stiffness=800.0, box=net.box,
-                      link_scheme="implicit", time_scheme="bdf2", sample_interval=0.01,
-                      hydrodynamics=hydrodynamics)
+from hydro_estimate import build
 
 
 def moduli(ds, amplitude):
@@ -60,7 +46,7 @@ def main():
     logging.basicConfig(level=logging.INFO, format="# %(message)s")
     net = Network.load(args.network)
     amp = args.amplitude
-    local = build(net, amp, args.ei)
+    local = build(net, amp, ei=args.ei)
     ds = local.advance(float(args.local_cycles), progress_every=120.0)
     rows = [("local, cycle %d" % args.local_cycles, *moduli(ds, amp), "-", "-")]
     state = local.get_state()
@@ -70,7 +56,7 @@ def main():
     rows.append(("local, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
                  f"{time.perf_counter() - t0:.0f}", "-"))
     hyd = Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=100, radius=args.radius)
-    coupled = build(net, amp, args.ei, hydrodynamics=hyd)
+    coupled = build(net, amp, ei=args.ei, hydrodynamics=hyd)
     coupled.set_state(state)
     t0 = time.perf_counter()
     ds = coupled.advance(t_end, progress_every=120.0)

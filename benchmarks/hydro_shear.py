@@ -20,23 +20,15 @@ import argparse
 import logging
 import time
 
-import numpy as np
 
 from fibrenet.analysis.rheology import fourier_coefficients
-from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics
-from fibrenet.dynamics.simulation import Mobility, Simulation
 from fibrenet.networks.random import random_network
+from hydro_estimate import build
 
 
 def run(net, amplitude, cycles, hydrodynamics):
-    sim = Simulation(net.positions, radius=net.radius,
-                     bending_stiffness=np.full(net.n_fibres, 6.557), dt=2e-3,
-                     flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
-                     length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
-                     links=net.links, crosslink_stiffness=800.0, box=net.box,
-                     link_scheme="implicit", time_scheme="bdf2", sample_interval=0.01,
-                     hydrodynamics=hydrodynamics)
+    sim = build(net, amplitude, hydrodynamics=hydrodynamics)
     t0 = time.perf_counter()
     ds = sim.advance(float(cycles), progress_every=60.0)
     wall = time.perf_counter() - t0

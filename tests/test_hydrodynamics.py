@@ -74,17 +74,10 @@ def test_induced_velocity_of_a_partner_fibre_is_its_stokeslet_line_plus_hasimoto
     assert np.abs(u[0, k, :2]).max() <= 1e-3 * partner
 
 
-def test_coupled_step_solves_the_dense_system():
-    """A sedimenting pair, d = 0.1 in a box of 2: the GMRES velocity equals
-    the solution of (I - J) u = T(0) with J assembled densely column by column
-    from the same map T(u) = M_I F(u), to the round-off of the tight
-    tolerances (GMRES 1e-10, PCG and Ewald 1e-12) times cond(I - J)."""
-    def make():
-        return _pair(0.1, 2.0, n_tangent=4)
-
-    sim = make()
-    sim.step()
-    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-12, rtol=1e-10, max_iter=60))
+def _coupled_system(sim, hs):
+    """(I - J, T(0)) of the coupled step from ``sim``'s present state, J
+    assembled column by column from T(u) = M_I F(u) (each column one local
+    step with extra velocity e_c from that state); the state is restored."""
     state = sim.get_state()
     X_a, t_a = sim.assembly_configuration()
     shape = hs.last_induced.shape
@@ -93,9 +86,9 @@ def test_coupled_step_solves_the_dense_system():
     def T(u):
         sim.set_state(state)
         sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
-        sim.step()
+        sim.local_step()
         F = sim.last_forces.sum(axis=1) + sim.last_external_force
-        return hs.induced_velocity(X_a, F, 0.0).ravel()
+        return hs.induced_velocity(X_a, F, sim.flow.strain(t_a)).ravel()
 
     T0 = T(np.zeros(n))
     J = np.empty((n, n))
@@ -103,16 +96,29 @@ def test_coupled_step_solves_the_dense_system():
         e = np.zeros(n)
         e[c] = 1.0
         J[:, c] = T(e) - T0
-    M = np.eye(n) - J
-    u_ref = np.linalg.solve(M, T0)
     sim.set_state(state)
     sim.extra_velocity = None
+    return np.eye(n) - J, T0
+
+
+def test_coupled_step_solves_the_dense_system():
+    """A sedimenting pair, d = 0.1 in a box of 2: the GMRES velocity equals
+    the solution of (I - J) u = T(0) with J assembled densely column by column
+    from the same map T(u) = M_I F(u), to the round-off of the tight
+    tolerances (GMRES 1e-10, PCG and Ewald 1e-12) times cond(I - J)."""
+    sim = _pair(0.1, 2.0, n_tangent=4)
+    sim.step()
+    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-12, rtol=1e-10, max_iter=60))
+    shape = hs.last_induced.shape
+    n = int(np.prod(shape))
+    M, T0 = _coupled_system(sim, hs)
+    u_ref = np.linalg.solve(M, T0)
     hs.step()
     u = hs.last_induced.ravel()
     cond = np.linalg.cond(M)
     assert hs.gmres_iterations <= n
     assert np.abs(u - u_ref).max() <= 1e-9 * cond * np.abs(u_ref).max()
-    # the pair sediments faster than the local model alone moves it
+    # each fibre's fall is helped by its partner's: u_I points down on average
     assert u_ref.reshape(shape)[..., 2].mean() < 0.0
 
 
@@ -143,26 +149,7 @@ def _dense_system(radius, separation, angle_deg, n_tangent=9):
     X = fibrenet.straight_fibres(mid, np.array([[1.0, 0, 0], [math.cos(th), math.sin(th), 0]]),
                                  n_tangent)
     sim = fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3, box=1.5)
-    hs = HydrodynamicStep(sim, Hydrodynamics(tol=1e-8, radius=radius))
-    state = sim.get_state()
-    X_a, _ = sim.assembly_configuration()
-    shape = hs.last_induced.shape
-    n = int(np.prod(shape))
-
-    def T(u):
-        sim.set_state(state)
-        sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
-        sim.step()
-        return hs.induced_velocity(X_a, sim.last_forces.sum(axis=1) + sim.last_external_force,
-                                   0.0).ravel()
-
-    T0 = T(np.zeros(n))
-    J = np.empty((n, n))
-    for c in range(n):
-        e = np.zeros(n)
-        e[c] = 1.0
-        J[:, c] = T(e) - T0
-    return np.eye(n) - J
+    return _coupled_system(sim, HydrodynamicStep(sim, Hydrodynamics(tol=1e-8, radius=radius)))[0]
 
 
 def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
@@ -175,6 +162,33 @@ def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
     assert low(_dense_system(A, A, 5.0)) < -0.1
     assert low(_dense_system(None, A, 5.0)) > 0.1
     assert low(_dense_system(A, A, 90.0)) > 0.5
+
+
+def test_a_resumed_coupled_run_continues_bit_for_bit():
+    """get_state carries the GMRES start (the last u_I), so a simulation
+    restored from it takes the next coupled steps exactly as the original."""
+    from fibrenet.networks.random import random_network
+
+    net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
+
+    def make():
+        return fibrenet.Simulation(
+            net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
+            crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
+            flow=fibrenet.OscillatoryShear(1.0), hydrodynamics=Hydrodynamics(tol=1e-4, rtol=1e-3))
+
+    a = make()
+    for _ in range(3):
+        a.step()
+    state = a.get_state()
+    assert np.array_equal(state["hydro_u"], a.hydrodynamics.last_induced)
+    b = make()
+    b.set_state(state)
+    its = a.hydrodynamics.gmres_iterations
+    out_a = [np.concatenate([f.ravel(), o.ravel()]) for f, o in (a.step() for _ in range(2))]
+    out_b = [np.concatenate([f.ravel(), o.ravel()]) for f, o in (b.step() for _ in range(2))]
+    assert np.array_equal(out_a, out_b) and np.array_equal(a.positions, b.positions)
+    assert a.hydrodynamics.gmres_iterations - its == b.hydrodynamics.gmres_iterations > 0
 
 
 def test_options_and_setup_are_checked():

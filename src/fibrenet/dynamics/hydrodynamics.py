@@ -47,6 +47,7 @@ import numpy as np
 from numba import njit
 
 from ..core.ewald import ewald_rpy_velocities
+from .options import FibreBlowUp
 
 __all__ = ["Hydrodynamics", "HydrodynamicStep"]
 
@@ -158,6 +159,23 @@ class HydrodynamicStep:
         #: its square part's eigenvalues are Ritz values of I - J
         self.last_hessenberg = np.zeros((1, 0))
 
+    def get_state(self) -> dict:
+        """The GMRES start of the next step (the last coupled u_I), for
+        `Simulation.get_state`: a resumed run starts from the same vector."""
+        return {"hydro_u": self._u.copy()}
+
+    def set_state(self, state) -> None:
+        """Restore `get_state`'s entry (absent: start from u_I = 0)."""
+        if "hydro_u" in state:
+            u = np.asarray(state["hydro_u"], dtype=float)
+            if u.shape != self._u.shape:
+                raise ValueError(f"state: hydro_u of shape {u.shape}, this simulation has "
+                                 f"{self._u.shape}")
+            self._u = u.copy()
+        else:
+            self._u = np.zeros_like(self._u)
+        self.last_induced = self._u
+
     @property
     def radius(self) -> float:
         """Radius of the blobs of the inter-fibre sum."""
@@ -262,8 +280,6 @@ class HydrodynamicStep:
         self.last_residual = abs(e[k_done]) / scale
         self.last_hessenberg = Hraw[:k_done + 1, :k_done].copy()
         if not converged:
-            from .options import FibreBlowUp
-
             sim.set_state(state)
             sim.extra_velocity = None
             raise FibreBlowUp(sim.step_count, sim.time, -1,

@@ -700,6 +700,9 @@ class Simulation:
         if self._tau_prev is not None:
             state["tau_prev"] = self._tau_prev.copy()
             state["xmp_prev"] = self._xmp_prev.copy()
+        if self.hydrodynamics is not None:
+            # the GMRES start of the coupled step
+            state.update(self.hydrodynamics.get_state())
         return state
 
     def set_state(self, state) -> None:
@@ -719,6 +722,8 @@ class Simulation:
             self._xmp_prev = np.array(state["xmp_prev"])
         else:
             self._tau_prev = self._xmp_prev = None
+        if self.hydrodynamics is not None:
+            self.hydrodynamics.set_state(state)
 
     @property
     def mean_solver_iterations(self) -> float:
