@@ -67,14 +67,22 @@ def capture(args):
         cap["args"] = [x.copy() if isinstance(x, np.ndarray) else x for x in a]
         return pcg(*a)
 
+    solve = sim.solver.solve
+
+    def solve_spy(A, rhs, V, *rest, **kw):
+        cap["V"] = V.copy()          # the fibre frames the solve's operator uses
+        return solve(A, rhs, V, *rest, **kw)
+
     coupled_solve.pcg = spy
+    sim.solver.solve = solve_spy
     try:
         sim.step()
     finally:
         coupled_solve.pcg = pcg
+        del sim.solver.solve
     keys = ("A", "fib", "hess", "J", "es", "ends", "rhs", "dt", "P")
     d = dict(zip(keys, cap["args"][:9]))
-    d.update(x=cap["args"][12], rtol=cap["args"][13], V=sim._V.copy(),
+    d.update(x=cap["args"][12], rtol=cap["args"][13], V=cap["V"],
              contacts=sim.last_contact_count)
     return d
 

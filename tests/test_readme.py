@@ -7,7 +7,7 @@ a line no rule claims fails the test, so a new command cannot go untested.
 - ``snakemake ...`` lines: run as written plus ``-n`` (plan only) in a copy of
   the workflow; the full matrix is never executed here.  ``--report`` needs
   finished outputs and is run for real on the smoke results
-  (tests/test_workflow_smoke.py).
+  (tests/workflow/test_workflow_smoke.py).
 - ``fibrenet ...`` lines: run as written in a temporary folder; ``fibrenet
   shear`` with ``--stop-after-steps 2`` appended (a 20-cycle run takes minutes;
   the option stops after 2 time steps and leaves a checkpoint).

@@ -55,7 +55,7 @@ g^2)``: the sheared reciprocal lattice, |g| <= 1/2).  FINUFFT runs at
 ``eps = tol / 2`` on one thread.  The polynomial prefactors are left out; the
 velocity errors measured against an independent lattice sum, relative to the
 largest velocity without the self term, are 0.004-0.6 tol for tol = 1e-1 ..
-1e-12 (6 to 150 random points, tests/test_ewald.py).  Default xi: about 100
+1e-12 (6 to 150 random points, tests/core/test_ewald.py).  Default xi: about 100
 points within r_c of each point, r_c <= L/2, N <= 512.
 
 Every kernel writes its own target's output in a fixed order, so results do

@@ -36,7 +36,7 @@ Mobility models
     Ito drift ``kT div M`` is exactly zero on the product of spheres, the
     noise is diagonal, and each tangent's update is a geodesic (Rodrigues)
     step, so the scheme converges to the exact discrete equilibrium
-    (measured: ``tests/test_brownian.py``, docs/decisions.md D3).  It is not the
+    (measured: ``tests/dynamics/test_brownian.py``, docs/decisions.md D3).  It is not the
     hydrodynamics of the shear runs: dynamics during construction are
     approximate (bending relaxation rates differ from SBT by O(1) factors),
     equilibrium structure is exact.

@@ -38,7 +38,7 @@ Forces on the nodes by the chain rule: ``F_X = -E^T dE/dY``.
 spacing of the 2(N+1)-point upsampled grid (about 7 a at N = 12), so on
 that grid two fibres that cross between points barely see each other: the
 double sum is not a quadrature of the energy (it misses a crossing
-entirely, `tests/test_sterics.py`).  The default grid, ``"resolved"``, puts
+entirely, `tests/core/sterics/test_sterics.py`).  The default grid, ``"resolved"``, puts
 ``n = ceil(l / (h delta)) + 1`` uniform points on each fibre (spacing at most
 ``h delta``, h = ``spacing``, default `RESOLVED_SPACING` = 1) with trapezoid
 weights, interpolated from the Chebyshev nodes.  Measured against the exact

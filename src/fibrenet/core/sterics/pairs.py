@@ -16,7 +16,7 @@ the same arithmetic as a fresh search.  Extra pairs add nothing, so the
 forces, stress and contact records are bitwise those of a list built at this
 very configuration with no skin: a run gives the same numbers whether or when
 the list was rebuilt, and a resumed run (which builds a new list) the same as
-an uninterrupted one (`tests/test_steric_pairs.py`).
+an uninterrupted one (`tests/core/sterics/test_steric_pairs.py`).
 
 **Validity under shear.**  Images are stored as the integer lattice vector
 ``m`` between the *unwrapped* points in the frame of the unreduced strain g,

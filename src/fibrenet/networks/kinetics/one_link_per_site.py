@@ -138,7 +138,7 @@ class OneLinkPerSiteKinetics(KernelKinetics):
 
     Detailed balance holds: with ``x = k_on / k_off`` the dangling counts are
     independent Poisson(x) and an isolated in-window pair is linked with
-    odds ``2 x k_on_s w / k_off_s`` (``tests/test_kinetics.py``).
+    odds ``2 x k_on_s w / k_off_s`` (``tests/networks/kinetics/test_kinetics.py``).
 
     Parameters and attributes as :class:`LinkerKinetics`; ``n_single`` and
     ``partner`` per site replace ``site_state``.  Random numbers: uniforms

@@ -190,7 +190,7 @@ class SiteCapacityKinetics(KernelKinetics):
     ``[ell - d, ell + d]``, and when ``d > ell`` either ``[0, 2 ell]``
     (``window_rule="two_ell"``) or ``[0, ell + d]`` (``"ell_plus_d"``).
 
-    Stationary distribution (detailed balance, ``tests/test_kinetics_capacity.py``):
+    Stationary distribution (detailed balance, ``tests/networks/kinetics/test_kinetics_capacity.py``):
     with ``x = k_on ds / k_off`` and ``y_st = x k_on_s ds w_st / k_off_s``,
     ``pi(n, m)`` is proportional to ``prod_s x^n_s / n_s! prod_pairs
     y_st^m_st / m_st!`` on the states with every site within its capacity

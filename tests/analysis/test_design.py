@@ -13,7 +13,7 @@ def test_the_matrix_config_gives_the_papers_two_superpositions():
     superposition of the l_p 10 single with the l_p 2 or l_p 5 one."""
     from pathlib import Path
 
-    cfg = yaml.safe_load((Path(__file__).parents[1] / "config" / "config.yaml").read_text())
+    cfg = yaml.safe_load((Path(__file__).parents[2] / "config" / "config.yaml").read_text())
     names = sorted(cfg["variants"])
     ei = [cfg["variants"][v]["ei"] for v in names]
     assert superpositions(names, ei) == [

@@ -26,7 +26,7 @@ import xarray as xr
 
 pytest.importorskip("snakemake")
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FIGURES = [str(n) for n in range(2, 12)] + ["lissajous_mechanism", "normal"]
 OUT = Path("results") / "smoke"
 

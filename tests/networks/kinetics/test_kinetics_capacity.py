@@ -326,7 +326,7 @@ def test_bad_arguments_name_the_field():
 
 def test_capacity_one_is_the_exclusive_model_with_doubled_release():
     """C = 1 on two in-window sites: the states E, A, B, S2, D of the exclusive model
-    (tests/test_kinetics.py) with weights (1, x, x, x^2, 2 x k_on_s' w / k_off_s')
+    (tests/networks/kinetics/test_kinetics.py) with weights (1, x, x, x^2, 2 x k_on_s' w / k_off_s')
     for the exclusive rates k_on_s' = k_on_s ds, k_off_s' = 2 k_off_s."""
     a = np.array([0.5, 0.5, 0.5])
     X = np.stack([a, a + [ELL + 0.004, 0, 0]])[:, None, :]

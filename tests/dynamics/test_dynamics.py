@@ -180,12 +180,13 @@ def test_fused_step_is_bitwise_the_split_step(tmp_path):
     import subprocess
     import sys
 
-    tests = str(Path(__file__).parent)
-    code = ("import sys; sys.path.insert(0, %r)\n"
+    tests = Path(__file__).parents[1]
+    paths = [str(tests), str(tests / "dynamics"), str(tests / "core")]
+    code = ("import sys; sys.path[:0] = %r\n"
             "import test_dynamics, test_dense\n"
             "for scheme in ('backward_euler', 'bdf2', 'crank_nicolson'):\n"
             "    test_dynamics._fused_matches_split(scheme)\n"
-            "test_dense._clamped_fused_matches_split()\n" % tests)
+            "test_dense._clamped_fused_matches_split()\n" % paths)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True)

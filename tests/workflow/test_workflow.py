@@ -15,7 +15,7 @@ import pytest
 
 pytest.importorskip("snakemake")
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 WORKFLOW_FILES = ["Snakefile", "workflow", "config", "profiles"]
 
 
