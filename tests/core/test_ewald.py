@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from fibrenet.core.ewald import (_series_coefficients, _wave_ab, ewald_parameters,
-                                 ewald_rpy_velocities, rpy_tensor)
+from fibrenet.core.ewald import (_series_coefficients, _wave_ab, _wave_ab_many, _wave_table,
+                                 ewald_parameters, ewald_rpy_velocities, rpy_tensor)
 from naive import (HASIMOTO_SC, hasimoto_split, rpy_free, rpy_free_sum, rpy_lattice_sum,
                    wave_real_space)
 
@@ -65,6 +65,45 @@ def test_wave_kernel_equals_quadrature(alpha):
         scale = xi / (8 * np.pi)
         assert abs(aw - ak) < 1e-12 * scale
         assert abs(bw_r2 * rk * rk - bk) < 1e-12 * scale
+
+
+@pytest.mark.parametrize("alpha", [1e-3, 0.1, 0.3, 0.49, 0.51, 2.0])
+def test_near_field_table_equals_the_wave_kernel(alpha):
+    """The near field evaluates w from a piecewise Chebyshev table (intervals
+    of 1/(4 xi), degree 11; interpolation error about 2e-17 of w's size, so
+    round-off rules): on 20000 random and 2001 even radii in [0, r_c] at tol
+    1e-3 and 1e-12, A_w and (B_w / r^2) r^2 equal `_wave_ab` within 1e-13 of
+    max|A_w| (measured 2-5e-15), branch changes of `_wave_ab` included."""
+    xi = 7.0
+    a = alpha / xi
+    cA, cB, nu = _series_coefficients(alpha)
+    rng = np.random.default_rng(5)
+    for tol in (1e-3, 1e-12):
+        r_cut = 2 * a + math.sqrt(math.log(1 / tol)) / xi
+        inv_h, TA, TB = _wave_table(a, xi, r_cut)
+        assert TA.shape[0] * (1 / inv_h) > r_cut
+        r = np.concatenate([rng.uniform(0, r_cut, 20000), np.linspace(0, r_cut, 2001),
+                            [1 / xi, 1 / xi * (1 - 1e-15)]])
+        ea, eb = np.empty_like(r), np.empty_like(r)
+        _wave_ab_many(r, a, xi, cA, cB, nu, ea, eb)
+        ta, tb = np.empty_like(r), np.empty_like(r)
+        _table_many(r, inv_h, TA, TB, ta, tb)
+        scale = np.abs(ea).max()
+        assert np.abs(ta - ea).max() < 1e-13 * scale
+        assert np.abs((tb - eb) * r * r).max() < 1e-13 * scale
+
+
+def _table_many(r, inv_h, TA, TB, out_a, out_b):
+    from numba import njit
+
+    from fibrenet.core.ewald import _table_ab
+
+    @njit
+    def run(r, inv_h, TA, TB, out_a, out_b):
+        for k in range(r.shape[0]):
+            out_a[k], out_b[k] = _table_ab(r[k], inv_h, TA, TB)
+
+    run(r, inv_h, TA, TB, out_a, out_b)
 
 
 def test_rpy_tensor_overlap_form_and_continuity():

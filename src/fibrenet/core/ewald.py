@@ -43,6 +43,11 @@ closed form cancels badly at small xi r (psi/r^3) and small xi a (the second
 difference), so it is evaluated as a power series in (xi r)^2 for xi r <= 1,
 a series in (2 xi a)^2 (moments of the triangle times Hermite derivatives of
 psi_0) for xi a <= 1/2, else in closed form: about 1e-14 relative throughout.
+The near field reads A_w and B_w / r^2 from a piecewise Chebyshev table of
+these evaluations on [0, r_c] (`_wave_table`: intervals of 1/(4 xi), degree
+11), built once per sum; it equals them to round-off (2-5e-15 of max|A_w|
+measured, tests/core/test_ewald.py), and saves the erf, exp and series of
+every pair.
 
 **Parameters from tol.**  The screened real-space kernel decays like
 ``exp(-xi^2 (r - 2a)^2)`` (the smoothing reaches 2a past the point kernel,
@@ -81,6 +86,8 @@ _N_R_SERIES = 20          # terms of the (xi r)^2 series, used for xi r <= 1
 _A_SERIES_MAX = 0.5       # the (2 xi a)^2 series is used for xi a <= 1/2
 _NEIGHBOURS = 100         # default xi: about this many points within r_c
 _MAX_MODES = 512
+_TABLE_DEGREE = 11        # Chebyshev degree per interval of the near-field table
+_TABLE_STEP = 0.25        # interval width of that table, in units of 1/xi
 
 
 class EwaldParameters(NamedTuple):
@@ -216,11 +223,41 @@ def _rpy_tensors(r, a, inv_mu, out):
                 out[k, p, q] = (bm * r[k, p] * r[k, q] + (am if p == q else 0.0)) * inv_mu
 
 
+@njit(cache=True, error_model="numpy")
+def _wave_ab_many(r, a, xi, cA, cB, nu, out_a, out_b):
+    """`_wave_ab` at every r[k], for the table of `_wave_table`."""
+    for k in range(r.shape[0]):
+        out_a[k], out_b[k] = _wave_ab(r[k], a, xi, cA, cB, nu)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _table_ab(r, inv_h, TA, TB):
+    """(A_w, B_w / r^2) from the piecewise Chebyshev table of `_wave_table`
+    (Clenshaw's recurrence on the interval holding r)."""
+    u = r * inv_h
+    i = int(u)
+    x = 2.0 * (u - i) - 1.0
+    x2 = 2.0 * x
+    a1 = 0.0
+    a2 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    for m in range(TA.shape[1] - 1, 0, -1):
+        ta = x2 * a1 - a2 + TA[i, m]
+        tb = x2 * b1 - b2 + TB[i, m]
+        a2 = a1
+        a1 = ta
+        b2 = b1
+        b1 = tb
+    return x * a1 - a2 + TA[i, 0], x * b1 - b2 + TB[i, 0]
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
-def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, xi, r_cut,
-                cA, cB, nu, inv_mu, out):
+def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cut,
+                inv_h, TA, TB, inv_mu, out):
     """out[i] += sum over sources and images within r_c of (M - w) f (cell list of
-    `periodic.cell_list`, the full 27-cell stencil per target)."""
+    `periodic.cell_list`, the full 27-cell stencil per target; w from the table
+    of `_wave_table`)."""
     rc2 = r_cut * r_cut
     for i in prange(W.shape[0]):
         c = cell_of[i]
@@ -247,7 +284,7 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, xi, 
                             continue
                         r = math.sqrt(r2)
                         am, bm = _rpy_ab(r, a)
-                        aw, bw = _wave_ab(r, a, xi, cA, cB, nu)
+                        aw, bw = _table_ab(r, inv_h, TA, TB)
                         ca = (am - aw) * inv_mu
                         cb = (bm - bw) * inv_mu
                         rf = cb * (dx * forces[j, 0] + dy * forces[j, 1] + dz * forces[j, 2])
@@ -328,6 +365,35 @@ def _series_coefficients(alpha):
                         / (2.0 * alpha * alpha * math.factorial(2 * m + 1)))
     mm = np.arange(1, _N_R_SERIES + 1)
     return -4.0 * mm ** 2 * c, 4.0 * mm * (mm - 1) * c, nu
+
+
+def _wave_table(a, xi, r_cut):
+    """Piecewise Chebyshev table of the wave part on [0, r_c]: ``(inv_h, TA, TB)``.
+
+    Intervals of width h = `_TABLE_STEP` / xi, on each the degree-p
+    (`_TABLE_DEGREE`) interpolant of A_w and B_w / r^2 (`_wave_ab`, mu = 1) at
+    the p + 1 Chebyshev points of the first kind, stored as Chebyshev
+    coefficients for `_table_ab`.  Both functions are entire in r with length
+    scale 1/xi (their derivatives grow like those of exp(-xi^2 r^2)), so the
+    interpolation error on an interval of width h is about
+    ``(xi h / 2)^(p+1) sqrt((p+1)!) 2^((p+1)/2) / (2^p (p+1)!)`` of their size:
+    2e-17 for xi h = 1/4, p = 11, far below round-off; the tests bound it by
+    1e-13 of max|A_w| over the whole range of xi a."""
+    cA, cB, nu = _series_coefficients(xi * a)
+    h = _TABLE_STEP / xi
+    n_int = int(math.ceil(r_cut / h)) + 1
+    p = _TABLE_DEGREE
+    theta = math.pi * (np.arange(p + 1) + 0.5) / (p + 1)
+    x = np.cos(theta)
+    r = ((np.arange(n_int)[:, None] + 0.5 * (x[None, :] + 1.0)) * h).ravel()
+    va = np.empty_like(r)
+    vb = np.empty_like(r)
+    _wave_ab_many(r, a, xi, cA, cB, nu, va, vb)
+    T = np.cos(np.outer(np.arange(p + 1), theta)) * (2.0 / (p + 1))
+    T[0] *= 0.5
+    TA = np.ascontiguousarray(va.reshape(n_int, p + 1) @ T.T)
+    TB = np.ascontiguousarray(vb.reshape(n_int, p + 1) @ T.T)
+    return 1.0 / h, TA, TB
 
 
 def _check_positive(value, name):
@@ -496,12 +562,12 @@ def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: f
         if grp.shape != (n,) or grp.dtype.kind not in "iu":
             raise ValueError(f"groups must be integers of shape ({n},), "
                              f"got {grp.dtype} {grp.shape}")
-    cA, cB, nu = _series_coefficients(par.xi * a)
+    inv_h, TA, TB = _wave_table(a, par.xi, par.r_cut)
     W, _, nc0, nc1, nc2, cell_of, start, order = cell_list(pts, box, g, par.r_cut,
                                                             max(27, 4 * n))
     out = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
-    _near_field(W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.xi, par.r_cut,
-                cA, cB, nu, 1.0 / mu, out)
+    _near_field(W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.r_cut,
+                inv_h, TA, TB, 1.0 / mu, out)
     if groups is not None:
         labels, group_of = np.unique(grp, return_inverse=True)
         members = np.argsort(group_of, kind="stable").astype(np.int64)
