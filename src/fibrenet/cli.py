@@ -47,7 +47,8 @@ def _shear(args) -> int:
         steric_scheme=args.steric_scheme, relax_time=args.relax_time,
         relax_ramp=args.relax_ramp,
         link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
-        implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol)
+        implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol,
+        fallback_dt=tuple(args.fallback_dt))
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -281,6 +282,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cycles", type=float, default=20.0, help="number of shear cycles")
     s.add_argument("--dt", type=float, default=1e-4,
                    help="time step, 1/f (must divide 1/(frequency*samples-per-cycle))")
+    s.add_argument("--fallback-dt", type=float, nargs="+", default=(), metavar="DT",
+                   help="smaller time steps, decreasing: if the divergence guard stops the "
+                        "run, start again from the network at the next one (recorded in the "
+                        "output)")
     s.add_argument("--samples-per-cycle", type=int, default=100, help="stress samples per cycle")
     s.add_argument("--crosslink-stiffness", type=float, default=800.0,
                    help="cross-linker spring constant K_c, mu f l")

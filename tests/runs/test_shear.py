@@ -208,6 +208,10 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--time-scheme", "crank_nicolson", "--theta", "0.4"], "theta"),
     (["--amplitude", "0.1", "--theta", "1.0"], "theta"),
     (["--amplitude", "0.1", "--solver-rtol", "0"], "solver_rtol"),
+    (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.002"], "fallback_dt"),
+    (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0005", "0.0005"],
+     "fallback_dt"),
+    (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0003"], "fallback_dt"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
@@ -292,3 +296,61 @@ def test_prestress_is_recorded_in_the_lab_frame(tmp_path):
     resumed = run_shear(pre, out, _cfg(cycles=0.01))
     assert resumed.attrs["resumed"] == 1
     assert np.array_equal(resumed.stress_rest.values, rests["x"])
+
+
+def _guard_network(tmp_path):
+    """30 random fibres with explicit links of K_c = 800: the divergence guard
+    stops a run at dt = 1e-3 (step 9), dt = 5e-4 goes through."""
+    path = tmp_path / "net.nc"
+    random_network(30, box=1.5, n_tangent=8, seed=5, link_cutoff=0.2).save(path)
+    return path
+
+
+def _guard_cfg(**kw):
+    return ShearConfig(bending_stiffness=[6.557], amplitude=1.0, cycles=0.05,
+                       link_scheme="explicit", **kw)
+
+
+def test_guard_stop_starts_again_at_the_fallback_dt(tmp_path):
+    """A run the guard stops at dt = 1e-3 is run again from the network at the
+    fallback 5e-4: bitwise the run at 5e-4, with the step asked for, the step
+    used and the stop recorded; without a fallback the stop ends the run, and
+    a stop at the last fallback too."""
+    import json
+
+    path = _guard_network(tmp_path)
+    with pytest.raises(fibrenet.FibreBlowUp):
+        run_shear(path, tmp_path / "a.nc", _guard_cfg(dt=1e-3))
+    assert not (tmp_path / "a.nc").exists()
+    direct = run_shear(path, tmp_path / "d.nc", _guard_cfg(dt=5e-4))
+    ds = run_shear(path, tmp_path / "f.nc", _guard_cfg(dt=1e-3, fallback_dt=(5e-4,)))
+    for name in ("stress", "shear_stress", "final_positions"):
+        assert np.array_equal(ds[name].values, direct[name].values), name
+    assert ds.attrs["dt_requested"] == 1e-3
+    assert json.loads(ds.attrs["config"])["dt"] == 5e-4
+    stops = json.loads(ds.attrs["guard_stops"])
+    assert [s["dt"] for s in stops] == [1e-3] and stops[0]["step"] >= 1
+    assert "off the affine flow" in stops[0]["reason"]
+    assert json.loads(direct.attrs["guard_stops"]) == []
+    assert not (tmp_path / "f.nc.ckpt.npz").exists()
+    with pytest.raises(fibrenet.FibreBlowUp):
+        run_shear(path, tmp_path / "g.nc", _guard_cfg(dt=5e-3, fallback_dt=(1e-3,)))
+    assert not (tmp_path / "g.nc").exists()
+
+
+def test_fallback_attempt_resumes_from_its_checkpoint(tmp_path):
+    """Stopped in the fallback attempt, the rerun resumes that attempt (it does
+    not start again at the first dt) and ends bitwise as the uninterrupted
+    run, with the earlier guard stop still recorded."""
+    import json
+
+    path = _guard_network(tmp_path)
+    cfg = _guard_cfg(dt=1e-3, fallback_dt=(5e-4,))
+    full = run_shear(path, tmp_path / "full.nc", cfg)
+    assert run_shear(path, tmp_path / "r.nc", cfg, stop_after_steps=40) is None
+    assert (tmp_path / "r.nc.ckpt.npz").exists()
+    resumed = run_shear(path, tmp_path / "r.nc", cfg)
+    for name in ("stress", "shear_stress", "final_positions"):
+        assert np.array_equal(full[name].values, resumed[name].values), name
+    assert json.loads(resumed.attrs["resume_history"])[0]["step"] == 40
+    assert json.loads(resumed.attrs["guard_stops"]) == json.loads(full.attrs["guard_stops"])

@@ -240,8 +240,9 @@ def test_schema_dataclass_and_cli_share_their_shear_defaults():
     for key, spec in props.items():
         if "default" not in spec or key not in fields:
             continue
-        assert spec["default"] == fields[key], (key, spec["default"], fields[key])
+        default = tuple(spec["default"]) if isinstance(spec["default"], list) else spec["default"]
+        assert default == fields[key], (key, spec["default"], fields[key])
         assert cli[key] == fields[key], (key, cli[key], fields[key])
         checked.append(key)
     assert {"sterics", "link_scheme", "time_scheme", "steric_eps0", "relax_time",
-            "samples_per_cycle", "crosslink_stiffness", "theta"} <= set(checked)
+            "samples_per_cycle", "crosslink_stiffness", "theta", "fallback_dt"} <= set(checked)

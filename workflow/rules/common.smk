@@ -141,7 +141,9 @@ def steric_args(sh=None):
 
 def shear_options(sh):
     """Every `fibrenet shear` option set by the shear settings `sh` (a
-    `shear` section), except amplitude, direction, EI and variant."""
+    `shear` section), except amplitude, direction, EI and variant
+    (`--fallback-dt` only when set, so that runs made without it are not
+    rerun by the params trigger)."""
     return (
         f"--cycles {sh['cycles']} --dt {sh['dt']} "
         f"--samples-per-cycle {sh.get('samples_per_cycle', 100)} "
@@ -150,6 +152,8 @@ def shear_options(sh):
         f"--link-scheme {sh.get('link_scheme', 'explicit')} "
         f"--time-scheme {sh.get('time_scheme', 'backward_euler')} "
         f"--theta {sh.get('theta', 0.5)}"
+        + (" --fallback-dt " + " ".join(str(d) for d in sh["fallback_dt"])
+           if sh.get("fallback_dt") else "")
     )
 
 

@@ -93,6 +93,10 @@ properties:
       steric_scheme: {type: string, enum: [implicit, explicit], default: implicit}
       relax_time: {type: number, minimum: 0, default: 0.0}
       relax_ramp: {type: number, minimum: 0, maximum: 1, default: 0.0}
+      fallback_dt:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: []
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}

@@ -22,7 +22,8 @@ from ..io import atomic_savez
 from ..networks.network import Network
 from ..provenance import code_version
 
-__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "network_digest", "read_checkpoint",
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "checkpoint_run_id", "network_digest",
+           "read_checkpoint",
            "write_checkpoint"]
 
 log = logging.getLogger(__name__)
@@ -41,6 +42,21 @@ def network_digest(net: Network) -> str:
         h.update(np.ascontiguousarray(a).tobytes())
     h.update(repr((net.box, net.length, net.radius)).encode())
     return h.hexdigest()[:16]
+
+
+def checkpoint_run_id(ckpt: Path) -> str | None:
+    """The run identity of checkpoint ``ckpt``; None if there is none, or the
+    file is not a readable fibrenet shear checkpoint (`read_checkpoint` then
+    says why)."""
+    if not Path(ckpt).exists():
+        return None
+    try:
+        with np.load(ckpt, allow_pickle=False) as z:
+            if str(z["format"]) != CHECKPOINT_FORMAT:
+                return None
+            return str(z["run_id"])
+    except Exception:                              # not ours: read_checkpoint refuses it
+        return None
 
 
 def read_checkpoint(ckpt: Path, run_id: str, force_resume: bool) -> dict | None:

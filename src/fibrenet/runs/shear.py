@@ -21,7 +21,7 @@ import logging
 import math
 import os
 import time as _time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +37,7 @@ from ..networks.network import Network
 from ..provenance import code_version, provenance
 from ..core.schemes import TIME_SCHEMES, TimeScheme
 from ..dynamics.simulation import FibreBlowUp, Mobility, Simulation, Sterics
-from .checkpoint import network_digest, read_checkpoint, write_checkpoint
+from .checkpoint import checkpoint_run_id, network_digest, read_checkpoint, write_checkpoint
 from .frame import AXES, DIRECTION_PERMUTATION, flow_gradient_axes, relabel, unrelabel, unrelabel_tensor
 
 __all__ = ["ShearConfig", "run_shear", "DIRECTION_PERMUTATION", "SHEAR_MECHANISMS"]
@@ -98,6 +98,13 @@ class ShearConfig:
     solver_rtol : float, optional
         Relative residual of the coupled implicit-link solve (default: the
         ``Simulation`` default, 25 dt^2 clipped to [1e-12, 1e-4]).
+    fallback_dt : tuple of float
+        Smaller time steps, decreasing, each of which must divide the
+        sampling interval: if the divergence guard stops the run
+        (`FibreBlowUp`), it starts again from the network at the next one.
+        The output records the time step used (``dt`` of its ``config``), the
+        one asked for (``dt_requested``) and every stop (``guard_stops``).
+        Empty (default): a stop ends the run.
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -122,6 +129,7 @@ class ShearConfig:
     theta: float = 0.5
     implicit_tension: bool = True
     solver_rtol: float | None = None
+    fallback_dt: tuple = ()
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -134,11 +142,17 @@ class ShearConfig:
         if not (isinstance(self.samples_per_cycle, int) and self.samples_per_cycle >= 1):
             raise ValueError(f"samples_per_cycle must be a positive integer, "
                              f"got {self.samples_per_cycle!r}")
-        steps_per_sample = 1.0 / (self.frequency * self.samples_per_cycle * self.dt)
-        if abs(steps_per_sample - round(steps_per_sample)) > 1e-6 * steps_per_sample \
-                or round(steps_per_sample) < 1:
-            raise ValueError(f"dt ({self.dt}) must divide the sampling interval "
-                             f"1/(frequency*samples_per_cycle)")
+        self._check_divides("dt", self.dt)
+        if not isinstance(self.fallback_dt, (tuple, list)):
+            raise ValueError(f"fallback_dt must be a sequence of time steps, "
+                             f"got {self.fallback_dt!r}")
+        previous = self.dt
+        for v in self.fallback_dt:
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v < previous):
+                raise ValueError(f"fallback_dt must decrease from dt ({self.dt}) and stay "
+                                 f"positive, got {list(self.fallback_dt)!r}")
+            self._check_divides("fallback_dt", v)
+            previous = v
         if not self.bending_stiffness or any(not (math.isfinite(e) and e >= 0)
                                              for e in self.bending_stiffness):
             raise ValueError(f"bending_stiffness must be finite values >= 0, "
@@ -165,6 +179,13 @@ class ShearConfig:
         if self.steric_scheme not in ("explicit", "implicit"):
             raise ValueError(f"steric_scheme must be explicit or implicit, "
                              f"got {self.steric_scheme!r}")
+
+    def _check_divides(self, name, dt):
+        steps_per_sample = 1.0 / (self.frequency * self.samples_per_cycle * dt)
+        if abs(steps_per_sample - round(steps_per_sample)) > 1e-6 * steps_per_sample \
+                or round(steps_per_sample) < 1:
+            raise ValueError(f"{name} ({dt}) must divide the sampling interval "
+                             f"1/(frequency*samples_per_cycle)")
 
     def digest(self, network_digest: str) -> str:
         """Hash identifying this run (config + network) for checkpoint matching."""
@@ -226,7 +247,9 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
     ValueError
         Bad configuration, network file or paths (nothing is written).
     FibreBlowUp
-        A step failed or diverged; the state before it is in the checkpoint.
+        A step failed or diverged at the last time step tried (``dt``, then
+        each of ``cfg.fallback_dt``); the state before it is in the
+        checkpoint.
     Interrupted
         SIGTERM or SIGINT; the checkpoint holds the last completed step, and
         a rerun continues bitwise as if uninterrupted.
@@ -258,7 +281,6 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                          f"or one per subnetwork)")
     ei = np.asarray(ei_by_group, dtype=float)[net.groups]
     groups = net.groups.astype(np.int64)
-    flow = OscillatoryShear(cfg.amplitude, cfg.frequency)
     if net.strain != 0.0:
         raise ValueError(f"network: positions are at strain {net.strain}; shear runs start "
                          f"from an unstrained network")
@@ -274,156 +296,191 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         raise ValueError(f"cycles: {cfg.cycles} cycles ({n_samples} stress samples) need "
                          f"{need / 1e9:.3g} GB for the stress series, more than half of this "
                          f"machine's memory")
-    sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme)
-               if cfg.sterics else None)
-    links = {"fibres": net.link_fibres, "sites": net.link_sites,
-             "shifts": relabel(net.link_shifts, cfg.direction),
-             "rest_lengths": net.rest_lengths}
+    dt_requested = cfg.dt
 
-    def make_sim(positions, flow_):
-        return Simulation(positions, radius=net.radius,
-                          bending_stiffness=ei, dt=cfg.dt, flow=flow_,
-                          mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
-                          length=net.length, volume=net.box ** 3, groups=groups,
-                          n_uniform=net.n_uniform, links=links,
-                          crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
-                          link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
-                          theta=cfg.theta, implicit_tension=cfg.implicit_tension,
-                          solver_rtol=cfg.solver_rtol, sterics=sterics)
+    def attempt(cfg, run_id, stops, last):
+        """The run at ``cfg.dt`` (its own ``run_id`` and checkpoint identity);
+        ``stops``: the guard stops of earlier attempts, recorded in the output;
+        ``last``: no smaller time step follows (a stop then keeps a checkpoint)."""
+        steps_per_sample = int(round(1.0 / (cfg.frequency * cfg.samples_per_cycle * cfg.dt)))
+        n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
+        n_samples = n_steps // steps_per_sample
+        flow = OscillatoryShear(cfg.amplitude, cfg.frequency)
+        sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme)
+                   if cfg.sterics else None)
+        links = {"fibres": net.link_fibres, "sites": net.link_sites,
+                 "shifts": relabel(net.link_shifts, cfg.direction),
+                 "rest_lengths": net.rest_lengths}
 
-    sim = make_sim(relabel(net.positions, cfg.direction), flow)
-    min_distance = [np.inf]
-    #: relaxation summary: [steps, sigma_fg at its first step, at its last, min distance]
-    relax_info = np.array([0.0, np.nan, np.nan, np.nan])
-    mech_index = [SHEAR_MECHANISMS.index(m) for m in sim.mechanisms]
-    times = np.full(n_samples, np.nan)
-    stress = np.full((n_samples, sim.n_groups, n_mech, 3, 3), np.nan)
-    #: stress of the resting network at the start of the shear (one step without flow)
-    rest_stress = np.full((sim.n_groups, n_mech, 3, 3), np.nan)
+        def make_sim(positions, flow_):
+            return Simulation(positions, radius=net.radius,
+                              bending_stiffness=ei, dt=cfg.dt, flow=flow_,
+                              mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
+                              length=net.length, volume=net.box ** 3, groups=groups,
+                              n_uniform=net.n_uniform, links=links,
+                              crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
+                              link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
+                              theta=cfg.theta, implicit_tension=cfg.implicit_tension,
+                              solver_rtol=cfg.solver_rtol, sterics=sterics)
 
+        sim = make_sim(relabel(net.positions, cfg.direction), flow)
+        min_distance = [np.inf]
+        #: relaxation summary: [steps, sigma_fg at its first step, at its last, min distance]
+        relax_info = np.array([0.0, np.nan, np.nan, np.nan])
+        mech_index = [SHEAR_MECHANISMS.index(m) for m in sim.mechanisms]
+        times = np.full(n_samples, np.nan)
+        stress = np.full((n_samples, sim.n_groups, n_mech, 3, 3), np.nan)
+        #: stress of the resting network at the start of the shear (one step without flow)
+        rest_stress = np.full((sim.n_groups, n_mech, 3, 3), np.nan)
+
+        resumes: list[dict] = []
+        data = read_checkpoint(ckpt, run_id, force_resume) if ckpt.exists() else None
+        if data is not None:
+            sim.set_state({k[4:]: v for k, v in data.items() if k.startswith("sim_")})
+            times[:] = data["times"]
+            stress[:] = data["stress"]
+            min_distance[0] = float(data["min_distance"])
+            relax_info = np.array(data["relax_info"])
+            if "rest_stress" in data:
+                rest_stress[:] = data["rest_stress"]
+            resumes = json.loads(str(data["resumes"]))
+            if "guard_stops" in data:
+                stops[:] = json.loads(str(data["guard_stops"]))
+            resumes.append({"step": sim.step_count, "time": sim.time, **code_version()})
+            log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
+
+        def _min_distance():
+            return min(min_distance[0], sim.min_steric_distance)
+
+        def save_checkpoint():
+            write_checkpoint(ckpt, run_id, resumes, sim.get_state(), times=times, stress=stress,
+                             min_distance=np.array(_min_distance()), relax_info=relax_info,
+                             rest_stress=rest_stress, guard_stops=np.array(json.dumps(stops)))
+
+        with catch_interrupts():
+            if cfg.relax_time > 0 and sim.step_count == 0:
+                # zero-strain relaxation of the frozen network (links and sterics on,
+                # no flow): construction leaves overlaps and a residual stress.
+                # Short and deterministic: an interrupted relaxation starts again.
+                relax = make_sim(sim.positions, NoFlow())
+                n_relax = int(round(cfg.relax_time / cfg.dt))
+                f_ax = 0                                   # solver frame: flow x, gradient y
+                sig = []
+                n_ramp = int(round(cfg.relax_ramp * n_relax)) if sterics is not None else 0
+
+                def ramp(r):
+                    k = r.step_count
+                    if k < n_ramp:
+                        r.set_steric_strength(sterics.eps0 * (k + 1) / n_ramp)
+                    if interrupt_requested():
+                        raise Interrupted(interrupt_requested(),
+                                          f"{signal_name(interrupt_requested())} during the "
+                                          f"zero-strain relaxation; rerun to start again")
+
+                def first_and_last(k, _t, sample):
+                    if k == 0 or k == n_relax - 1:
+                        sig.append(float(sample.sum(axis=(0, 1))[f_ax, 1]))
+
+                run_steps(relax, n_relax, first_and_last, before_step=ramp,
+                          progress_every=progress_interval)
+                relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
+                log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
+                         "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
+                sim = make_sim(relax.positions, flow)
+            if sim.step_count == 0:
+                # the prestress: one step of the network as the shear finds it, without
+                # flow, in a throwaway simulation (the run itself is unchanged)
+                rest = make_sim(sim.positions, NoFlow())
+                fs, ext = rest.step()
+                rest_stress[:] = 0.0
+                rest_stress[:, mech_index] = rest.stress_sample(fs, ext)
+
+            wall0 = _time.perf_counter()
+            last_ckpt = [wall0]
+            log.info("shear run %s: %d fibres, %d links, %d steps (dt = %g), direction %s, "
+                     "gamma_0 = %g, from step %d", run_id, sim.n_fibres, net.n_links, n_steps,
+                     cfg.dt, cfg.direction, cfg.amplitude, sim.step_count)
+
+            def honour_interrupt(s_):
+                signum = interrupt_requested()
+                if signum:
+                    save_checkpoint()
+                    raise Interrupted(signum, f"{signal_name(signum)} at step {s_.step_count}/"
+                                              f"{n_steps}: checkpoint written to {str(ckpt)!r}; "
+                                              f"rerun the same command to continue")
+
+            def record(k, tm, sample):
+                times[k] = tm
+                stress[k] = 0.0
+                stress[k][:, mech_index] = sample
+
+            def checkpoint_or_stop(s_, now):
+                if now - last_ckpt[0] > checkpoint_interval:
+                    last_ckpt[0] = now
+                    save_checkpoint()
+                if stop_after_steps is not None and stop_after_steps <= s_.step_count < n_steps:
+                    save_checkpoint()
+                    log.info("stopped after %d steps; checkpoint %s", s_.step_count, ckpt)
+                    return True
+                return False
+
+            try:
+                done = run_steps(sim, n_steps, record, sample_every=steps_per_sample,
+                                 before_step=honour_interrupt, after_step=checkpoint_or_stop,
+                                 progress_every=progress_interval,
+                                 describe=lambda s_: f"cycle {s_.time * cfg.frequency:.2f}/"
+                                                     f"{cfg.cycles:g}")
+            except FibreBlowUp as exc:
+                if last:                 # else the next time step starts again
+                    save_checkpoint()
+                    exc.args = (f"{exc.args[0]}; the state before this step is in "
+                                f"{str(ckpt)!r}",)
+                    log.error("blow-up at step %d; the state before it is kept in %s",
+                              sim.step_count, ckpt)
+                raise
+            if not done:
+                return None
+
+            ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
+                                 network_path, rest_stress)
+            ds.attrs.update({"relax_steps": int(relax_info[0]),
+                             "relax_shear_stress_start": float(relax_info[1]),
+                             "relax_shear_stress_end": float(relax_info[2]),
+                             "relax_min_steric_distance": float(relax_info[3])
+                             if np.isfinite(relax_info[3]) else -1.0})
+            ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
+            ds.attrs["dt_requested"] = dt_requested
+            ds.attrs["guard_stops"] = json.dumps(stops)
+            ds.attrs["resumed"] = len(resumes)
+            ds.attrs["resume_history"] = json.dumps(resumes)
+            ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
+            atomic_write_dataset(ds, out_path)
+        if ckpt.exists():
+            ckpt.unlink()
+        log.info("wrote %s (%.1f s wall%s)", out_path, _time.perf_counter() - wall0,
+                 f", PCG {sim.mean_solver_iterations:.1f} its/step" if sim.solver_solves else "")
+        return ds
+
+    # the time steps to try: each starts again from the network, with its own
+    # run identity, so that a checkpoint resumes the attempt that wrote it
+    attempts = [cfg.dt, *cfg.fallback_dt]
     net_digest = network_digest(net)
-    run_id = cfg.digest(net_digest)
-    resumes: list[dict] = []
-    data = read_checkpoint(ckpt, run_id, force_resume) if ckpt.exists() else None
-    if data is not None:
-        sim.set_state({k[4:]: v for k, v in data.items() if k.startswith("sim_")})
-        times[:] = data["times"]
-        stress[:] = data["stress"]
-        min_distance[0] = float(data["min_distance"])
-        relax_info = np.array(data["relax_info"])
-        if "rest_stress" in data:
-            rest_stress[:] = data["rest_stress"]
-        resumes = json.loads(str(data["resumes"]))
-        resumes.append({"step": sim.step_count, "time": sim.time, **code_version()})
-        log.info("resumed from %s at step %d (t = %.4f)", ckpt, sim.step_count, sim.time)
-
-    def _min_distance():
-        return min(min_distance[0], sim.min_steric_distance)
-
-    def save_checkpoint():
-        write_checkpoint(ckpt, run_id, resumes, sim.get_state(), times=times, stress=stress,
-                         min_distance=np.array(_min_distance()), relax_info=relax_info,
-                         rest_stress=rest_stress)
-
-    with catch_interrupts():
-        if cfg.relax_time > 0 and sim.step_count == 0:
-            # zero-strain relaxation of the frozen network (links and sterics on,
-            # no flow): construction leaves overlaps and a residual stress.
-            # Short and deterministic: an interrupted relaxation starts again.
-            relax = make_sim(sim.positions, NoFlow())
-            n_relax = int(round(cfg.relax_time / cfg.dt))
-            f_ax = 0                                   # solver frame: flow x, gradient y
-            sig = []
-            n_ramp = int(round(cfg.relax_ramp * n_relax)) if sterics is not None else 0
-
-            def ramp(r):
-                k = r.step_count
-                if k < n_ramp:
-                    r.set_steric_strength(sterics.eps0 * (k + 1) / n_ramp)
-                if interrupt_requested():
-                    raise Interrupted(interrupt_requested(),
-                                      f"{signal_name(interrupt_requested())} during the "
-                                      f"zero-strain relaxation; rerun to start again")
-
-            def first_and_last(k, _t, sample):
-                if k == 0 or k == n_relax - 1:
-                    sig.append(float(sample.sum(axis=(0, 1))[f_ax, 1]))
-
-            run_steps(relax, n_relax, first_and_last, before_step=ramp,
-                      progress_every=progress_interval)
-            relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
-            log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
-                     "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
-            sim = make_sim(relax.positions, flow)
-        if sim.step_count == 0:
-            # the prestress: one step of the network as the shear finds it, without
-            # flow, in a throwaway simulation (the run itself is unchanged)
-            rest = make_sim(sim.positions, NoFlow())
-            fs, ext = rest.step()
-            rest_stress[:] = 0.0
-            rest_stress[:, mech_index] = rest.stress_sample(fs, ext)
-
-        wall0 = _time.perf_counter()
-        last_ckpt = [wall0]
-        log.info("shear run %s: %d fibres, %d links, %d steps (dt = %g), direction %s, "
-                 "gamma_0 = %g, from step %d", run_id, sim.n_fibres, net.n_links, n_steps,
-                 cfg.dt, cfg.direction, cfg.amplitude, sim.step_count)
-
-        def honour_interrupt(s_):
-            signum = interrupt_requested()
-            if signum:
-                save_checkpoint()
-                raise Interrupted(signum, f"{signal_name(signum)} at step {s_.step_count}/"
-                                          f"{n_steps}: checkpoint written to {str(ckpt)!r}; "
-                                          f"rerun the same command to continue")
-
-        def record(k, tm, sample):
-            times[k] = tm
-            stress[k] = 0.0
-            stress[k][:, mech_index] = sample
-
-        def checkpoint_or_stop(s_, now):
-            if now - last_ckpt[0] > checkpoint_interval:
-                last_ckpt[0] = now
-                save_checkpoint()
-            if stop_after_steps is not None and stop_after_steps <= s_.step_count < n_steps:
-                save_checkpoint()
-                log.info("stopped after %d steps; checkpoint %s", s_.step_count, ckpt)
-                return True
-            return False
-
+    run_ids = [replace(cfg, dt=d, fallback_dt=()).digest(net_digest) for d in attempts]
+    ckpt_id = checkpoint_run_id(ckpt)
+    first = run_ids.index(ckpt_id) if ckpt_id in run_ids else 0
+    stops: list[dict] = []
+    for i in range(first, len(attempts)):
         try:
-            done = run_steps(sim, n_steps, record, sample_every=steps_per_sample,
-                             before_step=honour_interrupt, after_step=checkpoint_or_stop,
-                             progress_every=progress_interval,
-                             describe=lambda s_: f"cycle {s_.time * cfg.frequency:.2f}/"
-                                                 f"{cfg.cycles:g}")
+            return attempt(replace(cfg, dt=attempts[i]), run_ids[i], stops,
+                           i + 1 == len(attempts))
         except FibreBlowUp as exc:
-            save_checkpoint()
-            exc.args = (f"{exc.args[0]}; the state before this step is in {str(ckpt)!r}",)
-            log.error("blow-up at step %d; the state before it is kept in %s",
-                      sim.step_count, ckpt)
-            raise
-        if not done:
-            return None
-
-        ds = _output_dataset(sim, net, cfg, times, stress, _min_distance(), run_id,
-                             network_path, rest_stress)
-        ds.attrs.update({"relax_steps": int(relax_info[0]),
-                         "relax_shear_stress_start": float(relax_info[1]),
-                         "relax_shear_stress_end": float(relax_info[2]),
-                         "relax_min_steric_distance": float(relax_info[3])
-                         if np.isfinite(relax_info[3]) else -1.0})
-        ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
-        ds.attrs["resumed"] = len(resumes)
-        ds.attrs["resume_history"] = json.dumps(resumes)
-        ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
-        atomic_write_dataset(ds, out_path)
-    if ckpt.exists():
-        ckpt.unlink()
-    log.info("wrote %s (%.1f s wall%s)", out_path, _time.perf_counter() - wall0,
-             f", PCG {sim.mean_solver_iterations:.1f} its/step" if sim.solver_solves else "")
-    return ds
+            if i + 1 == len(attempts):
+                raise
+            stops.append({"dt": attempts[i], "step": exc.step, "time": exc.time,
+                          "reason": str(exc)})
+            log.warning("the divergence guard stopped the run at dt = %g (%s); starting "
+                        "again from the network at dt = %g", attempts[i], exc, attempts[i + 1])
+    raise AssertionError("unreachable")
 
 
 def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, network_path,
