@@ -1,0 +1,159 @@
+"""The parameters of one shear run (`ShearConfig`): everything that changes
+its numbers, their checks, and the hash that identifies a run."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+from ..core.schemes import TIME_SCHEMES, TimeScheme
+from .frame import DIRECTION_PERMUTATION
+
+__all__ = ["ShearConfig"]
+
+
+@dataclass
+class ShearConfig:
+    """Parameters of one shear run (everything that changes the numbers).
+
+    Attributes
+    ----------
+    bending_stiffness : list of float
+        EI per subnetwork label (one value applies to every label).
+    amplitude : float
+        Strain amplitude gamma_0 (> 0).
+    direction : str
+        Flow direction "x", "y" or "z" (gradient: the next axis cyclically).
+    frequency, cycles, dt, samples_per_cycle
+        Shear frequency f, number of cycles, time step, stress samples per
+        cycle (dt must divide the sampling interval).
+    crosslink_stiffness : float
+        K_c.
+    finite_part, delta, viscosity
+        Mobility options.
+    sterics : bool
+        Steric repulsion on/off; ``steric_eps0`` its strength,
+        ``steric_delta`` its width (default: the fibre radius),
+        ``steric_scheme`` "implicit" (contacts in the coupled solve, default)
+        or "explicit" (see `fibrenet.Sterics`).
+    relax_time : float
+        Time at zero strain (no flow, links and sterics as in the run) before
+        the shear starts: with sterics it removes overlaps, not the prestress
+        a frozen Brownian network carries (docs/decisions.md D19).  0: none.
+    relax_ramp : float
+        Fraction of the relaxation over which the steric strength rises
+        linearly from eps0 / n to eps0 (n the ramp's steps); full strength
+        after it.  0: full strength from the first step.  A network built
+        without sterics has crossing fibres, which full strength pushes
+        apart by a large fraction of their length in one step (the
+        divergence guard stops the run); the ramp moves them apart gradually.
+    link_scheme : {"explicit", "implicit"}
+        Cross-linker time stepping (see ``fibrenet.core.coupled``).
+    time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
+        First- or second-order time stepping (see ``Simulation``).
+    theta : float
+        Implicitness of the ``crank_nicolson`` (theta-method) step, in
+        [0.5, 1): 0.5 is Crank-Nicolson proper (second order, not L-stable:
+        measured unstable on Brownian-built networks), 0.6 damps the stiff
+        bending modes (see docs/decisions.md D10).
+    implicit_tension : bool
+        Implicit geometric stiffness of fibre tension (see ``Simulation``);
+        False only to reproduce the older, conditionally stable treatment.
+    solver_rtol : float, optional
+        Relative residual of the coupled implicit-link solve (default: the
+        ``Simulation`` default, 25 dt^2 clipped to [1e-12, 1e-4]).
+    fallback_dt : tuple of float
+        Smaller time steps, decreasing, each of which must divide the
+        sampling interval: if the divergence guard stops the run
+        (`FibreBlowUp`), it starts again from the network at the next one.
+        The output records the time step used (``dt`` of its ``config``), the
+        one asked for (``dt_requested``) and every stop (``guard_stops``).
+        Empty (default): a stop ends the run.
+    """
+
+    bending_stiffness: list = field(default_factory=lambda: [6.557])
+    amplitude: float = 0.05
+    direction: str = "x"
+    frequency: float = 1.0
+    cycles: float = 20.0
+    dt: float = 1e-4
+    samples_per_cycle: int = 100
+    crosslink_stiffness: float = 800.0
+    finite_part: bool = True
+    delta: float = 0.1
+    viscosity: float = 1.0
+    sterics: bool = False
+    steric_eps0: float = 1.0
+    steric_delta: float | None = None
+    steric_scheme: str = "implicit"
+    relax_time: float = 0.0
+    relax_ramp: float = 0.0
+    link_scheme: str = "explicit"
+    time_scheme: TimeScheme = "backward_euler"
+    theta: float = 0.5
+    implicit_tension: bool = True
+    solver_rtol: float | None = None
+    fallback_dt: tuple = ()
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field."""
+        if self.direction not in DIRECTION_PERMUTATION:
+            raise ValueError(f"direction must be one of x, y, z, got {self.direction!r}")
+        for name in ("amplitude", "frequency", "cycles", "dt", "viscosity"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        if not (isinstance(self.samples_per_cycle, int) and self.samples_per_cycle >= 1):
+            raise ValueError(f"samples_per_cycle must be a positive integer, "
+                             f"got {self.samples_per_cycle!r}")
+        self._check_divides("dt", self.dt)
+        if not isinstance(self.fallback_dt, (tuple, list)):
+            raise ValueError(f"fallback_dt must be a sequence of time steps, "
+                             f"got {self.fallback_dt!r}")
+        previous = self.dt
+        for v in self.fallback_dt:
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v < previous):
+                raise ValueError(f"fallback_dt must decrease from dt ({self.dt}) and stay "
+                                 f"positive, got {list(self.fallback_dt)!r}")
+            self._check_divides("fallback_dt", v)
+            previous = v
+        if not self.bending_stiffness or any(not (math.isfinite(e) and e >= 0)
+                                             for e in self.bending_stiffness):
+            raise ValueError(f"bending_stiffness must be finite values >= 0, "
+                             f"got {self.bending_stiffness!r}")
+        if not (math.isfinite(self.crosslink_stiffness) and self.crosslink_stiffness >= 0):
+            raise ValueError(f"crosslink_stiffness must be >= 0, got {self.crosslink_stiffness!r}")
+        if self.time_scheme not in TIME_SCHEMES:
+            raise ValueError(f"time_scheme must be one of {', '.join(TIME_SCHEMES)}, "
+                             f"got {self.time_scheme!r}")
+        if self.solver_rtol is not None and not (
+                isinstance(self.solver_rtol, (int, float)) and 0.0 < self.solver_rtol < 1.0):
+            raise ValueError(f"solver_rtol must be in (0, 1), got {self.solver_rtol!r}")
+        if not (isinstance(self.theta, (int, float)) and 0.5 <= self.theta < 1.0):
+            raise ValueError(f"theta must be in [0.5, 1), got {self.theta!r}")
+        if self.link_scheme not in ("explicit", "implicit"):
+            raise ValueError(f"link_scheme must be explicit or implicit, got {self.link_scheme!r}")
+        if not (math.isfinite(self.steric_eps0) and self.steric_eps0 >= 0):
+            raise ValueError(f"steric_eps0 must be >= 0, got {self.steric_eps0!r}")
+        if not (isinstance(self.relax_time, (int, float)) and math.isfinite(self.relax_time)
+                and self.relax_time >= 0):
+            raise ValueError(f"relax_time must be >= 0, got {self.relax_time!r}")
+        if not (isinstance(self.relax_ramp, (int, float)) and 0 <= self.relax_ramp <= 1):
+            raise ValueError(f"relax_ramp must be in [0, 1], got {self.relax_ramp!r}")
+        if self.steric_scheme not in ("explicit", "implicit"):
+            raise ValueError(f"steric_scheme must be explicit or implicit, "
+                             f"got {self.steric_scheme!r}")
+
+    def _check_divides(self, name, dt):
+        steps_per_sample = 1.0 / (self.frequency * self.samples_per_cycle * dt)
+        if abs(steps_per_sample - round(steps_per_sample)) > 1e-6 * steps_per_sample \
+                or round(steps_per_sample) < 1:
+            raise ValueError(f"{name} ({dt}) must divide the sampling interval "
+                             f"1/(frequency*samples_per_cycle)")
+
+    def digest(self, network_digest: str) -> str:
+        """Hash identifying this run (config + network) for checkpoint matching."""
+        blob = json.dumps({"config": asdict(self), "network": network_digest}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
