@@ -38,15 +38,21 @@ from fibrenet.core.ewald import ewald_rpy_velocities
 from fibrenet.dynamics.flow import OscillatoryShear
 from fibrenet.dynamics.simulation import Mobility, Simulation
 from fibrenet.networks.network import Network
+from fibrenet.runs.frame import relabel
 
 
-def build(net, amplitude, ei=6.557, dt=2e-3, hydrodynamics=None):
+def build(net, amplitude, ei=6.557, dt=2e-3, hydrodynamics=None, direction="x"):
     """The workflow's shear of ``net`` (BDF2, implicit links, K_c = 800, finite
-    part, flow x, EI ``ei``), optionally with inter-fibre hydrodynamics."""
-    links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
-             "rest_lengths": net.rest_lengths}
-    return Simulation(net.positions, radius=net.radius,
-                      bending_stiffness=np.full(net.n_fibres, ei), dt=dt,
+    part, EI ``ei``: one value, or one per subnetwork label), optionally with
+    inter-fibre hydrodynamics; flow along ``direction``, in the solver frame
+    (`fibrenet.runs.frame.relabel`: the solver always shears flow x,
+    gradient y)."""
+    links = {"fibres": net.link_fibres, "sites": net.link_sites,
+             "shifts": relabel(net.link_shifts, direction), "rest_lengths": net.rest_lengths}
+    ei = np.atleast_1d(np.asarray(ei, dtype=float))
+    ei_fibres = np.full(net.n_fibres, ei[0]) if ei.size == 1 else ei[net.groups]
+    return Simulation(relabel(net.positions, direction), radius=net.radius,
+                      bending_stiffness=ei_fibres, dt=dt,
                       flow=OscillatoryShear(amplitude), mobility=Mobility(True, 0.1, 1.0),
                       length=net.length, volume=net.box ** 3, n_uniform=net.n_uniform,
                       links=links, crosslink_stiffness=800.0, box=net.box,

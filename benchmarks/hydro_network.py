@@ -2,8 +2,8 @@
 hydrodynamics, one cycle each from the same periodic state (prints a table).
 
 The network is sheared with the local model at the workflow's settings
-(BDF2, dt = 2e-3, implicit links, K_c = 800, finite part, flow x, EI of
-``--ei``) for ``--local-cycles`` cycles; from that state, one more cycle is
+(BDF2, dt = 2e-3, implicit links, K_c = 800, finite part, flow along
+``--direction``, EI of ``--ei``: one value, or one per subnetwork label) for ``--local-cycles`` cycles; from that state, one more cycle is
 run twice: with the local model, and with the coupled inter-fibre
 hydrodynamics (`Hydrodynamics(tol, rtol, radius)`).  The table gives G'_1 =
 b_1, G''_1 = a_1 of sigma_xy / gamma_0 and I3/I1 of the last local cycle
@@ -11,7 +11,7 @@ before the split and of both continuations, and the GMRES iterations per
 step.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_network.py NETWORK.nc --amplitude A \\
-        [--ei 6.557] [--local-cycles 2] [--tol 1e-3] [--rtol 1e-2] [--radius 0.016]
+        [--ei 6.557 [1.311]] [--direction x] [--local-cycles 2] [--tol 1e-3] [--rtol 1e-2] [--radius 0.016]
 """
 
 from __future__ import annotations
@@ -37,7 +37,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("network")
     ap.add_argument("--amplitude", type=float, required=True)
-    ap.add_argument("--ei", type=float, default=6.557)
+    ap.add_argument("--ei", type=float, nargs="+", default=[6.557],
+                    help="EI: one value, or one per subnetwork label (double network)")
+    ap.add_argument("--direction", choices=["x", "y", "z"], default="x")
     ap.add_argument("--local-cycles", type=int, default=2)
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-2)
@@ -46,7 +48,7 @@ def main():
     logging.basicConfig(level=logging.INFO, format="# %(message)s")
     net = Network.load(args.network)
     amp = args.amplitude
-    local = build(net, amp, ei=args.ei)
+    local = build(net, amp, ei=args.ei, direction=args.direction)
     ds = local.advance(float(args.local_cycles), progress_every=120.0)
     rows = [("local, cycle %d" % args.local_cycles, *moduli(ds, amp), "-", "-")]
     state = local.get_state()
@@ -56,7 +58,7 @@ def main():
     rows.append(("local, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
                  f"{time.perf_counter() - t0:.0f}", "-"))
     hyd = Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=100, radius=args.radius)
-    coupled = build(net, amp, ei=args.ei, hydrodynamics=hyd)
+    coupled = build(net, amp, ei=args.ei, hydrodynamics=hyd, direction=args.direction)
     coupled.set_state(state)
     t0 = time.perf_counter()
     ds = coupled.advance(t_end, progress_every=120.0)
@@ -64,7 +66,7 @@ def main():
     rows.append(("inter-fibre HI, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
                  f"{time.perf_counter() - t0:.0f}", f"{hs.gmres_iterations / hs.steps:.1f}"))
     print(f"# {args.network}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
-          f"{amp}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
+          f"{amp}, flow {args.direction}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
           f"{args.radius}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print("| run | G'_1 | G''_1 | I3/I1 | wall s | GMRES its / step |")
     print("|---|---:|---:|---:|---:|---:|")
