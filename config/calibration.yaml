@@ -13,6 +13,13 @@
 results: results/calibration
 logs: logs/calibration
 
+# the points' shear settings start from these (not from the matrix's sterics,
+# relaxation and ramp); each steric point sets its own
+shear:
+  sterics: false
+  relax_time: 0.0
+  relax_ramp: 0.0
+
 network:
   # construction capped at the paper's T_f = 7.5 (a network that is steady
   # and percolating earlier stops at the first such sample after t = 2)

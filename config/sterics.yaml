@@ -18,3 +18,6 @@ shear:
   sterics: true
   relax_time: 0.1
   relax_ramp: 0.5
+  # a run the divergence guard stops starts again from the network at 1e-3
+  # (4 of the 15 runs at 100% strain in flow x), recorded in its file
+  fallback_dt: [1.0e-3]

@@ -57,8 +57,13 @@ def frequency_dt(frequency):
 
 def frequency_shear_options(wildcards):
     """`fibrenet shear` options of one sweep run (the config's `shear` with the
-    sweep's cycles and dt), and its frequency."""
-    sh = {**config["shear"], "cycles": FREQ["cycles"], "dt": frequency_dt(wildcards.frequency)}
+    sweep's cycles and dt, the fallback time steps scaled with it), and its
+    frequency."""
+    dt = frequency_dt(wildcards.frequency)
+    # the fallback steps keep their ratios to the matrix's dt
+    base = float(config["shear"]["dt"])
+    fallback = [dt * float(d) / base for d in config["shear"].get("fallback_dt", [])]
+    sh = {**config["shear"], "cycles": FREQ["cycles"], "dt": dt, "fallback_dt": fallback}
     return f"{shear_options(sh)} --frequency {wildcards.frequency}"
 
 
