@@ -97,6 +97,7 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0}
         default: []
+        description: "smaller time steps, decreasing: a run the divergence guard stops starts again from the network at the next one"
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}
