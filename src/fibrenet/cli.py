@@ -48,7 +48,9 @@ def _shear(args) -> int:
         relax_ramp=args.relax_ramp,
         link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol,
-        fallback_dt=tuple(args.fallback_dt))
+        fallback_dt=tuple(args.fallback_dt), hydrodynamics=args.hydrodynamics,
+        hydro_tol=args.hydro_tol, hydro_rtol=args.hydro_rtol,
+        hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -322,6 +324,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "stable treatment; for comparisons)")
     s.add_argument("--theta", type=float, default=0.5,
                    help="implicitness of crank_nicolson, in [0.5, 1) (0.6 damps stiff modes)")
+    s.add_argument("--hydrodynamics", action=argparse.BooleanOptionalAction, default=False,
+                   help="inter-fibre hydrodynamics (periodic sheared Ewald sum, GMRES) in "
+                        "every step; off: each fibre's own mobility, as the paper")
+    s.add_argument("--hydro-tol", type=float, default=1e-3,
+                   help="relative accuracy of the Ewald sum, in [1e-12, 1e-1]")
+    s.add_argument("--hydro-rtol", type=float, default=1e-3,
+                   help="GMRES relative residual per step, in (0, 1)")
+    s.add_argument("--hydro-max-iter", type=int, default=40,
+                   help="GMRES iterations per step; more stops the run")
+    s.add_argument("--hydro-radius", type=float, default=None,
+                   help="radius of the blobs of the inter-fibre sum, l (default: twice the "
+                        "fibre radius)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "

@@ -212,6 +212,9 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0005", "0.0005"],
      "fallback_dt"),
     (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0003"], "fallback_dt"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--hydro-tol", "0.5"], "hydro_tol"),
+    (["--amplitude", "0.1", "--hydro-rtol", "1"], "hydro_rtol"),
+    (["--amplitude", "0.1", "--hydro-radius", "-1"], "hydro_radius"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
@@ -354,3 +357,24 @@ def test_fallback_attempt_resumes_from_its_checkpoint(tmp_path):
         assert np.array_equal(full[name].values, resumed[name].values), name
     assert json.loads(resumed.attrs["resume_history"])[0]["step"] == 40
     assert json.loads(resumed.attrs["guard_stops"]) == json.loads(full.attrs["guard_stops"])
+
+
+def test_run_with_inter_fibre_hydrodynamics_resumes_bitwise(tmp_path):
+    """`hydrodynamics=True` runs the coupled step (GMRES iterations recorded;
+    the stress differs from the local model's), and a run stopped half-way
+    resumes bit for bit: the checkpoint carries the GMRES start."""
+    from dataclasses import replace
+
+    path = tmp_path / "net.nc"
+    _small_network(3).save(path)
+    cfg = _cfg(cycles=0.05, dt=2e-3, link_scheme="implicit", time_scheme="bdf2",
+               hydrodynamics=True, hydro_tol=1e-4, hydro_rtol=1e-6)
+    full = run_shear(path, tmp_path / "full.nc", cfg)
+    assert full.attrs["hydrodynamics"] == 1 and full.attrs["mean_gmres_iterations"] >= 1
+    local = run_shear(path, tmp_path / "local.nc", replace(cfg, hydrodynamics=False))
+    assert local.attrs["hydrodynamics"] == 0 and local.attrs["mean_gmres_iterations"] == 0
+    assert not np.allclose(full.shear_stress.values, local.shear_stress.values, rtol=1e-3)
+    assert run_shear(path, tmp_path / "part.nc", cfg, stop_after_steps=12) is None
+    resumed = run_shear(path, tmp_path / "part.nc", cfg)
+    for name in ("stress", "shear_stress", "final_positions"):
+        assert np.array_equal(full[name].values, resumed[name].values), name

@@ -142,8 +142,8 @@ def steric_args(sh=None):
 def shear_options(sh):
     """Every `fibrenet shear` option set by the shear settings `sh` (a
     `shear` section), except amplitude, direction, EI and variant
-    (`--fallback-dt` only when set, so that runs made without it are not
-    rerun by the params trigger)."""
+    (`--fallback-dt` and the inter-fibre hydrodynamics only when set, so that
+    runs made without them are not rerun by the params trigger)."""
     return (
         f"--cycles {sh['cycles']} --dt {sh['dt']} "
         f"--samples-per-cycle {sh.get('samples_per_cycle', 100)} "
@@ -154,6 +154,11 @@ def shear_options(sh):
         f"--theta {sh.get('theta', 0.5)}"
         + (" --fallback-dt " + " ".join(str(d) for d in sh["fallback_dt"])
            if sh.get("fallback_dt") else "")
+        + (f" --hydrodynamics --hydro-tol {sh.get('hydro_tol', 1e-3)} "
+           f"--hydro-rtol {sh.get('hydro_rtol', 1e-3)} "
+           f"--hydro-max-iter {sh.get('hydro_max_iter', 40)}"
+           + (f" --hydro-radius {sh['hydro_radius']}" if "hydro_radius" in sh else "")
+           if sh.get("hydrodynamics") else "")
     )
 
 

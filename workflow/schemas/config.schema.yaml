@@ -98,6 +98,11 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         default: []
         description: "smaller time steps, decreasing: a run the divergence guard stops starts again from the network at the next one"
+      hydrodynamics: {type: boolean, default: false, description: "inter-fibre hydrodynamics in every step"}
+      hydro_tol: {type: number, minimum: 1.0e-12, maximum: 0.1, default: 1.0e-3, description: "Ewald sum accuracy"}
+      hydro_rtol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-3, description: "GMRES relative residual"}
+      hydro_max_iter: {type: integer, minimum: 1, default: 40}
+      hydro_radius: {$ref: "#/definitions/positive_number", description: "blob radius of the inter-fibre sum (default 2a)"}
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}

@@ -9,6 +9,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from ..core.schemes import TIME_SCHEMES, TimeScheme
+from ..dynamics.hydrodynamics import Hydrodynamics
 from .frame import DIRECTION_PERMUTATION
 
 __all__ = ["ShearConfig"]
@@ -71,6 +72,14 @@ class ShearConfig:
         The output records the time step used (``dt`` of its ``config``), the
         one asked for (``dt_requested``) and every stop (``guard_stops``).
         Empty (default): a stop ends the run.
+    hydrodynamics : bool
+        Inter-fibre hydrodynamics (`fibrenet.Hydrodynamics`: the periodic
+        sheared Ewald sum over the other fibres and the images, coupled by
+        GMRES) in every step, the zero-strain relaxation included; off: each
+        fibre's own slender-body mobility only, as the paper.
+        ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter`` and
+        ``hydro_radius`` are its ``tol``, ``rtol``, ``max_iter`` and
+        ``radius`` (None: twice the fibre radius).
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -96,6 +105,11 @@ class ShearConfig:
     implicit_tension: bool = True
     solver_rtol: float | None = None
     fallback_dt: tuple = ()
+    hydrodynamics: bool = False
+    hydro_tol: float = Hydrodynamics.tol
+    hydro_rtol: float = Hydrodynamics.rtol
+    hydro_max_iter: int = Hydrodynamics.max_iter
+    hydro_radius: float | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -119,6 +133,9 @@ class ShearConfig:
                                  f"positive, got {list(self.fallback_dt)!r}")
             self._check_divides("fallback_dt", v)
             previous = v
+        if not isinstance(self.hydrodynamics, bool):
+            raise ValueError(f"hydrodynamics must be true or false, got {self.hydrodynamics!r}")
+        self.hydrodynamics_options()
         if not self.bending_stiffness or any(not (math.isfinite(e) and e >= 0)
                                              for e in self.bending_stiffness):
             raise ValueError(f"bending_stiffness must be finite values >= 0, "
@@ -145,6 +162,16 @@ class ShearConfig:
         if self.steric_scheme not in ("explicit", "implicit"):
             raise ValueError(f"steric_scheme must be explicit or implicit, "
                              f"got {self.steric_scheme!r}")
+
+    def hydrodynamics_options(self) -> Hydrodynamics | None:
+        """The `Hydrodynamics` of the run, or None when ``hydrodynamics`` is off
+        (the ``hydro_*`` values are checked either way)."""
+        try:
+            options = Hydrodynamics(self.hydro_tol, self.hydro_rtol, self.hydro_max_iter,
+                                    self.hydro_radius)
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("hydrodynamics.", "hydro_")) from None
+        return options if self.hydrodynamics else None
 
     def _check_divides(self, name, dt):
         steps_per_sample = 1.0 / (self.frequency * self.samples_per_cycle * dt)

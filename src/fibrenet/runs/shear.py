@@ -175,7 +175,8 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                               crosslink_stiffness=cfg.crosslink_stiffness, box=net.box,
                               link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
                               theta=cfg.theta, implicit_tension=cfg.implicit_tension,
-                              solver_rtol=cfg.solver_rtol, sterics=sterics)
+                              solver_rtol=cfg.solver_rtol, sterics=sterics,
+                              hydrodynamics=cfg.hydrodynamics_options())
 
         sim = make_sim(relabel(net.positions, cfg.direction), flow)
         min_distance = [np.inf]
@@ -387,6 +388,10 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
         "link_scheme": cfg.link_scheme, "time_scheme": cfg.time_scheme,
         "theta": cfg.theta, "implicit_tension": int(cfg.implicit_tension),
         "mean_solver_iterations": sim.mean_solver_iterations,
+        "hydrodynamics": int(sim.hydrodynamics is not None),
+        "mean_gmres_iterations": (sim.hydrodynamics.gmres_iterations
+                                  / max(sim.hydrodynamics.steps, 1)
+                                  if sim.hydrodynamics is not None else 0.0),
         "Conventions": "CF-1.8",
     })
     if ds.attrs.get("seed") is None:
