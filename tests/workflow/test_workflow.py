@@ -76,6 +76,24 @@ def test_full_matrix_shell_commands(workdir):
     assert "fibrenet figure normal --runs results/runs.nc --analysis results/analysis.nc" in out
 
 
+def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir):
+    """config/hydrodynamics.yaml: one network, the 5 variants at both
+    amplitudes in flow x (10 runs of 6 cycles), each with the inter-fibre
+    hydrodynamics at Ewald tol 1e-3 and GMRES rtol 1e-2, into its own folder;
+    the matrix's runs keep their command (no hydrodynamics options)."""
+    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
+                    "--configfile", "config/hydrodynamics.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 10
+    assert all("--cycles 6 " in line and "--direction x " in line
+               and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100"
+               in line and "results/hydrodynamics/runs/" in line for line in shear)
+    matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
+    assert matrix.returncode == 0, matrix.stderr + matrix.stdout
+    assert "--hydro" not in matrix.stdout
+
+
 def test_sweep_target(workdir):
     res = snakemake(workdir, "sweep", "-n", "--quiet", "rules")
     assert res.returncode == 0, res.stderr + res.stdout
