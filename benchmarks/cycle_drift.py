@@ -1,0 +1,59 @@
+"""How far shear runs are from periodic: G'_1 of each cycle, and its change
+between two cycles, run by run (prints a table and a summary).
+
+G'_1 of cycle c is b_1 of sigma/gamma_0 over that cycle alone
+(`fibrenet.analysis.rheology.fourier_coefficients` with one cycle, on the
+series cut at the end of cycle c). A run that is periodic by cycle
+``--from`` changes by round-off between ``--from`` and its last cycle; a
+slow softening or stiffening shows as a change of a few per cent.
+
+    python benchmarks/cycle_drift.py RUN.nc [RUN.nc ...] [--from 4]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import xarray as xr
+
+from fibrenet.analysis.rheology import fourier_coefficients
+
+
+def per_cycle_storage(path):
+    """(label, G'_1 of each whole cycle) of one run file."""
+    with xr.open_dataset(path) as ds:
+        t = ds.time.values
+        s = ds.shear_stress.values
+        amp = float(ds.attrs["amplitude"])
+        f = float(ds.attrs.get("frequency", 1.0))
+        label = (f"{ds.attrs.get('variant', '?')} {amp:g} {ds.attrs.get('direction', '?')}"
+                 f" seed {ds.attrs.get('seed', '?')}")
+    per_cycle = int(round(1.0 / (f * (t[1] - t[0]))))
+    n = len(t) // per_cycle
+    g1 = [fourier_coefficients(t[:(c + 1) * per_cycle], s[:(c + 1) * per_cycle], amp,
+                               frequency=f, n_cycles=1, n_modes=3).b[1] for c in range(n)]
+    return label, np.array(g1)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--from", dest="first", type=int, default=4,
+                    help="the cycle (1-based) the change is measured from (default 4)")
+    args = ap.parse_args()
+    print("| run | G'_1 per cycle | change from cycle %d to the last |" % args.first)
+    print("|---|---|---:|")
+    changes = []
+    for path in args.runs:
+        label, g1 = per_cycle_storage(path)
+        change = g1[-1] / g1[args.first - 1] - 1.0
+        changes.append(change)
+        print(f"| {label} | {' '.join(f'{g:.1f}' for g in g1)} | {100 * change:+.2f}% |")
+    c = 100 * np.array(changes)
+    print(f"\n{len(c)} runs: median {np.median(c):+.2f}%, min {c.min():+.2f}%, "
+          f"max {c.max():+.2f}%")
+
+
+if __name__ == "__main__":
+    main()
