@@ -64,15 +64,20 @@ largest velocity without the self term, are 0.004-0.6 tol for tol = 1e-1 ..
 points within r_c of each point, r_c <= L/2, N <= 512.
 
 Every kernel writes its own target's output in a fixed order, so results do
-not depend on the numba thread count.
+not depend on the numba thread count.  With more than one thread the near
+field runs in a second Python thread (numba, without the GIL) beside the
+single-threaded NUFFTs; each writes its own array and the result is their
+sum, the same bits as one after the other.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from typing import NamedTuple
 
 import finufft
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -252,7 +257,7 @@ def _table_ab(r, inv_h, TA, TB):
     return x * a1 - a2 + TA[i, 0], x * b1 - b2 + TB[i, 0]
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True, error_model="numpy", nogil=True)
 def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cut,
                 inv_h, TA, TB, inv_mu, out):
     """out[i] += sum over sources and images within r_c of (M - w) f (cell list of
@@ -460,6 +465,25 @@ def ewald_parameters(n_points: int, *, box: float, strain: float, radius: float,
     return EwaldParameters(xi, r_cut, n_modes, max(tol / 2.0, 1e-14))
 
 
+class _Worker(threading.Thread):
+    """Runs ``fn(*args)`` in a thread; `finish` joins it and re-raises its error."""
+
+    def __init__(self, fn, args):
+        super().__init__(daemon=True)
+        self._fn, self._args, self._error = fn, args, None
+
+    def run(self):
+        try:
+            self._fn(*self._args)
+        except BaseException as exc:              # re-raised in the caller's thread
+            self._error = exc
+
+    def finish(self):
+        self.join()
+        if self._error is not None:
+            raise self._error
+
+
 def _as_points(a, name, n=None):
     arr = np.asarray(a, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 3 or (n is not None and arr.shape[0] != n):
@@ -565,9 +589,21 @@ def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: f
     inv_h, TA, TB = _wave_table(a, par.xi, par.r_cut)
     W, _, nc0, nc1, nc2, cell_of, start, order = cell_list(pts, box, g, par.r_cut,
                                                             max(27, 4 * n))
-    out = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
-    _near_field(W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.r_cut,
-                inv_h, TA, TB, 1.0 / mu, out)
+    # the near field (numba threads, without the GIL) runs beside the far
+    # field (single-threaded NUFFTs) when there is more than one thread; each
+    # writes its own array, and out = far + near is the same sum either way
+    near = np.zeros_like(W)
+    near_args = (W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.r_cut,
+                 inv_h, TA, TB, 1.0 / mu, near)
+    if numba.get_num_threads() > 1:
+        worker = _Worker(_near_field, near_args)
+        worker.start()
+        far = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
+        worker.finish()
+    else:
+        far = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
+        _near_field(*near_args)
+    out = far + near
     if groups is not None:
         labels, group_of = np.unique(grp, return_inverse=True)
         members = np.argsort(group_of, kind="stable").astype(np.int64)
