@@ -3,15 +3,17 @@ hydrodynamics, one cycle each from the same periodic state (prints a table).
 
 The network is sheared with the local model at the workflow's settings
 (BDF2, dt = 2e-3, implicit links, K_c = 800, finite part, flow along
-``--direction``, EI of ``--ei``: one value, or one per subnetwork label) for ``--local-cycles`` cycles; from that state, one more cycle is
-run twice: with the local model, and with the coupled inter-fibre
+``--direction``, EI of ``--ei``: one value, or one per subnetwork label)
+for ``--local-cycles`` cycles; from that state, one more cycle is run
+twice: with the local model, and with the coupled inter-fibre
 hydrodynamics (`Hydrodynamics(tol, rtol, radius)`).  The table gives G'_1 =
-b_1, G''_1 = a_1 of sigma_xy / gamma_0 and I3/I1 of the last local cycle
-before the split and of both continuations, and the GMRES iterations per
-step.
+b_1, G''_1 = a_1 of sigma_fg / gamma_0 (flow, gradient) and I3/I1 of the
+last local cycle before the split and of both continuations, and the GMRES
+iterations per step.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_network.py NETWORK.nc --amplitude A \\
-        [--ei 6.557 [1.311]] [--direction x] [--local-cycles 2] [--tol 1e-3] [--rtol 1e-2] [--radius 0.016]
+        [--ei 6.557 [1.311]] [--direction x] [--local-cycles 2] [--tol 1e-3] \\
+        [--rtol 1e-2] [--radius 0.016]
 """
 
 from __future__ import annotations
@@ -66,8 +68,8 @@ def main():
     rows.append(("inter-fibre HI, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
                  f"{time.perf_counter() - t0:.0f}", f"{hs.gmres_iterations / hs.steps:.1f}"))
     print(f"# {args.network}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
-          f"{amp}, flow {args.direction}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol {args.rtol}, blob radius "
-          f"{args.radius}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+          f"{amp}, flow {args.direction}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol "
+          f"{args.rtol}, blob radius {args.radius}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print("| run | G'_1 | G''_1 | I3/I1 | wall s | GMRES its / step |")
     print("|---|---:|---:|---:|---:|---:|")
     for name, g1, g2, i31, wall, its in rows:

@@ -3,9 +3,8 @@
 # docs/model.md section 3): the five variants of config/config.yaml (a layer
 # cannot remove variants) at both amplitudes, flow x, 10 runs of 6 cycles
 # (the last 5 analysed; the runs without sterics are periodic from cycle 2).
-# The same runs without
-# the interactions are in the matrix of config/config.yaml. Layered on
-# config/config.yaml:
+# The same runs without the interactions are in the matrix of
+# config/config.yaml. Layered on config/config.yaml:
 #   snakemake results/hydrodynamics/matrix_findings.csv -j2 --configfile config/hydrodynamics.yaml
 # Cost per step: docs/performance.md, "Inter-fibre hydrodynamics".
 results: results/hydrodynamics
