@@ -14,11 +14,12 @@ results: results/calibration
 logs: logs/calibration
 
 # the points' shear settings start from these (not from the matrix's sterics,
-# relaxation and ramp); each steric point sets its own
+# relaxation, ramp and fallback step); each steric point sets its own
 shear:
   sterics: false
   relax_time: 0.0
   relax_ramp: 0.0
+  fallback_dt: []
 
 network:
   # construction capped at the paper's T_f = 7.5 (a network that is steady

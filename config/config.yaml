@@ -20,16 +20,18 @@ network:
   n_tangent: 9          # N, tangent Chebyshev points (positions N + 1), as the paper's Table 3
   # Linker occupancy: Maxian's rule (site_capacity, docs/kinetics.md): every bound
   # end, dangling ones included, counts against a site's capacity ceil(ds / w);
-  # N_u = 3 sites 0.5 apart and w = 0.0625 give 8 ends per site. Chosen by the
+  # N_u = 3 sites 0.5 apart and w = 0.1 give 5 ends per site. Chosen by the
   # calibration study (docs/calibration.md): the most paper findings of all
-  # widths and N. one_link_per_pair (max_links_per_site) is kept for comparison.
+  # widths, N and eps0 (a tie with 8 ends per site without sterics, which goes
+  # to sterics on by the rule fixed in advance). one_link_per_pair
+  # (max_links_per_site) is kept for comparison.
   site_model: site_capacity
-  binding_site_width: 0.0625
+  binding_site_width: 0.1
   window_rule: two_ell
   # repeated links between two sites add up to one spring of m K_c, so the
-  # explicit links of the construction need dt = 2.5e-5 at 8 ends per site
-  # (at 1e-4 a link stretched to box/2 by t = 0.1)
-  dt: 2.5e-5
+  # explicit links of the construction need dt = 5e-5 at 5 ends per site
+  # (2.5e-5 from 6; at 1e-4 a link stretched to box/2 by t = 0.1)
+  dt: 5.0e-5
   # construction: the first steady, percolating sample after t = 2, at the
   # latest the paper's T_f = 7.5
   t_max: 7.5
@@ -48,9 +50,11 @@ directions: [x, y, z]     # flow direction
 
 shear:
   # 8 cycles, the last 5 analysed (`fibrenet analyse` default). The paper runs
-  # 20; on the chosen network every calibration run was periodic within 1% from
-  # its first cycle (transient 0 cycles, docs/calibration.md), and 8 cycles keep
-  # the 90-run matrix within about 1.5 h on 2 cores (docs/results.md).
+  # 20. At 5% strain the steric runs are periodic within a few per cent from
+  # cycle 4; at 100% G'_1 per cycle still falls by a few per cent from cycle 4
+  # to 8 (docs/results.md, "Periodicity"), a drift the 8-cycle matrix carries.
+  # 20 cycles would make the 90-run matrix 2.5 times longer (about 12 h on 2
+  # cores with sterics).
   cycles: 8
   # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
   # generated seed-1 network (5 cycles, docs/decisions.md D10): G'_1 within 4e-6 and
@@ -68,20 +72,23 @@ shear:
   # crank_nicolson crumples generated networks (docs/decisions.md D10).
   time_scheme: bdf2
   mobility: sbt                # sbt (local drag + finite part) or local
-  # Sterics: implicit contacts (docs/decisions.md D19). With eps0 = 10 and a
-  # zero-strain relaxation of 0.1 first they keep fibres ~2a apart at
-  # gamma_0 = 1 (median closest approach 2.4a) as docs/model.md asks, but they
-  # change the moduli (G'_1 at 5% strain ~2x), a step costs 2.9x one without
-  # (docs/performance.md), and at this dt the steric runs do not resolve G''_1
-  # at 5% strain (1.6x the dt = 5e-4 value, docs/decisions.md D29), so the
-  # reproduction as run is without them; to include them set
-  # sterics: true, steric_eps0: 10.0, relax_time: 0.1, relax_ramp: 0.5 (the
-  # networks built without sterics need the ramp, docs/decisions.md D30)
-  sterics: false
+  # Sterics: implicit contacts (docs/decisions.md D19), eps0 = 10, as the paper
+  # includes them. They keep fibres ~2a apart at gamma_0 = 1 (median closest
+  # approach 2.4a) as docs/model.md asks; a step costs about 3x one without
+  # (docs/performance.md), and at this dt G''_1 at 5% strain is not resolved
+  # (1.6x its dt = 5e-4 value, docs/decisions.md D29). The networks are built
+  # without sterics (D7), so their crossing fibres are pushed apart in a
+  # zero-strain relaxation of 0.1 whose strength ramps up over its first half
+  # (D30). config/nosterics.yaml is the matrix without them.
+  sterics: true
   steric_eps0: 10.0
   steric_scheme: implicit
+  relax_ramp: 0.5
+  # a run the divergence guard stops (a few runs at 100% strain with sterics)
+  # starts again from the network at dt = 1e-3, recorded in its file
+  fallback_dt: [1.0e-3]
   # time at zero strain before each shear run (0: none)
-  relax_time: 0.0
+  relax_time: 0.1
 
 # Strain-amplitude sweep (target `sweep`): one variant, seed and direction.
 sweep:

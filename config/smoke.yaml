@@ -21,8 +21,9 @@ shear:
   dt: 0.01               # 200 steps per run (implicit links keep it stable)
   samples_per_cycle: 100
   link_scheme: implicit
-  # sterics on (contacts at gamma_0 = 1 bring fibres to 0.8 a), unlike the
-  # full matrix: every mechanism of the model runs in the smoke test
+  # sterics on as in the full matrix (contacts at gamma_0 = 1 bring fibres
+  # to 0.8 a), without its zero-strain relaxation: every mechanism of the
+  # model runs in the smoke test
   sterics: true
   steric_eps0: 10.0
   relax_time: 0.0

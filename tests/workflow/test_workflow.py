@@ -74,6 +74,29 @@ def test_full_matrix_shell_commands(workdir):
     assert "fibrenet figure 7 --runs results/runs.nc --analysis results/analysis.nc" in out
     assert "--out results/figures/fig11.png" in out and "--out results/figures/fig11.pdf" in out
     assert "fibrenet figure normal --runs results/runs.nc --analysis results/analysis.nc" in out
+    # the calibration's choice: 5 ends per site, sterics after a ramped
+    # zero-strain relaxation, the guard's fallback step
+    assert all("--sterics --steric-eps0 10.0 --steric-scheme implicit --relax-time 0.1 "
+               "--relax-ramp 0.5 " in line and "--fallback-dt 0.001 " in line for line in shear)
+    generate = [line for line in out.splitlines() if "fibrenet generate " in line]
+    assert all("--binding-site-width 0.1 " in line and "--dt 5e-05 " in line for line in generate)
+
+
+def test_nosterics_layer_plans_the_matrix_without_sterics(workdir):
+    """config/nosterics.yaml: the 90 runs at 8 ends per site without sterics,
+    relaxation or fallback, into results/nosterics."""
+    res = snakemake(workdir, "-n", "--printshellcmds", "--configfile", "config/nosterics.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    lines = res.stdout.splitlines()
+    shear = [line for line in lines if "fibrenet shear " in line]
+    assert len(shear) == 90
+    assert all("--no-sterics " in line and "--relax-time" not in line
+               and "--fallback-dt" not in line and "results/nosterics/runs/" in line
+               for line in shear)
+    generate = [line for line in lines if "fibrenet generate " in line]
+    assert len(generate) == 3
+    assert all("--binding-site-width 0.0625 " in line and "--dt 2.5e-05 " in line
+               for line in generate)
 
 
 def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir):
@@ -89,9 +112,22 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir)
     assert all("--cycles 6 " in line and "--direction x " in line
                and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100"
                in line and "results/hydrodynamics/runs/" in line for line in shear)
+    # on the network of the matrix without sterics, as that matrix's runs
+    assert all("--no-sterics " in line and "--fallback-dt" not in line for line in shear)
+    assert "--binding-site-width 0.0625 --window-rule two_ell --dt 2.5e-05 " in res.stdout
     matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
     assert matrix.returncode == 0, matrix.stderr + matrix.stdout
     assert "--hydro" not in matrix.stdout
+
+
+def test_cycles20_layer_plans_the_flow_x_runs_at_100pc_for_20_cycles(workdir):
+    res = snakemake(workdir, "-n", "--printshellcmds", "results/cycles20/matrix_findings.csv",
+                    "--configfile", "config/cycles20.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 15
+    assert all("--amplitude 1.0 --direction x --cycles 20 " in line and "--sterics " in line
+               and "results/cycles20/runs/" in line for line in shear)
 
 
 def test_sweep_target(workdir):
