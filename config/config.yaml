@@ -51,10 +51,11 @@ directions: [x, y, z]     # flow direction
 shear:
   # 8 cycles, the last 5 analysed (`fibrenet analyse` default). The paper runs
   # 20. At 5% strain the steric runs are periodic within a few per cent from
-  # cycle 4; at 100% G'_1 per cycle still falls by a few per cent from cycle 4
-  # to 8 (docs/results.md, "Periodicity"), a drift the 8-cycle matrix carries.
-  # 20 cycles would make the 90-run matrix 2.5 times longer (about 12 h on 2
-  # cores with sterics).
+  # cycle 4; at 100% they are chaotic and drift (G'_1 of cycles 16-20 4.8%
+  # below cycles 4-8, median of the 15 flow-x runs of config/cycles20.yaml;
+  # docs/results.md, "Periodicity"), so 20 cycles do not make them periodic.
+  # 8 cycles keep the 90-run matrix to about 1.6 h of 2 cores (124 s of CPU
+  # per run); 20 would take about 4.5 h.
   cycles: 8
   # Time step (paper: 1e-5). With BDF2 and implicit links and tension, on the
   # generated seed-1 network (5 cycles, docs/decisions.md D10): G'_1 within 4e-6 and

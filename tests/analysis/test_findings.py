@@ -124,6 +124,19 @@ def test_findings_that_need_more_runs_are_not_evaluated():
     one_amp = paper_like().sel(amplitude=[0.05])
     v = verdicts(one_amp)
     assert v["nonlinear_at_100pc"] is None and v["superposition_holds_at_100pc"] is None
+    # runs at 100% only: the findings at 5% are not evaluated on them
+    large_only = paper_like().sel(amplitude=[1.0])
+    v = verdicts(large_only)
+    for key in ("linear_at_5pc", "mode1_at_5pc", "viscous_single_at_5pc",
+                "zero_mode_doubles_only", "superposition_fails_at_5pc",
+                "superposition_holds_at_100pc"):
+        assert v[key] is None, key
+    assert v["nonlinear_at_100pc"] is True and v["long_transients"] is True
+    assert v["seed_over_direction"] is True
+    t = findings.per_run(large_only)
+    assert set(t.amplitude) == {1.0}
+    assert not {"linear_at_5pc", "superposition_fails_at_5pc"} & set(t.finding)
+    assert "superposition_holds_at_100pc" in set(t.finding)
     no_double = paper_like().sel(variant=["single_lp10", "single_lp2"])
     v = verdicts(no_double)
     assert v["superposition_fails_at_5pc"] is None and v["zero_mode_doubles_only"] is None

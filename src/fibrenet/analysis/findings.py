@@ -13,7 +13,10 @@ Variants are classified from the data, not from their names: a *single*
 network has one bending stiffness for all subnetworks, a *double* network
 several; a *hypothesised* variant (``kind`` "hypothesised") is paired with
 the double network of the same EI per subnetwork on the same seed and
-direction.  The smallest amplitude is the paper's 5%, the largest its 100%.
+direction.  The smallest amplitude is the paper's 5% if it is below
+`LARGE_AMPLITUDE`, the largest its 100% if it is at or above it; a finding
+at an amplitude the analysis lacks is not evaluated (so an analysis of runs
+at 100% only never reports a finding "at 5%").
 """
 
 from __future__ import annotations
@@ -45,6 +48,17 @@ LARGE_ZERO_MODE = 0.1
 SUPERPOSITION_FAILS = 0.02
 #: transients at least this many cycles long count as the paper's long transients
 LONG_TRANSIENT = 3
+#: amplitudes below this stand for the paper's 5%, at or above it for its 100%
+LARGE_AMPLITUDE = 0.5
+
+
+def _amplitudes(analysis):
+    """(small, large): the smallest amplitude if below `LARGE_AMPLITUDE`, the
+    largest if at or above it; None where the analysis has no such amplitude."""
+    amps = np.sort(analysis.amplitude.values.astype(float))
+    small = amps[0] if amps.size and amps[0] < LARGE_AMPLITUDE else None
+    large = amps[-1] if amps.size and amps[-1] >= LARGE_AMPLITUDE else None
+    return small, large
 
 
 @dataclass(frozen=True)
@@ -171,31 +185,35 @@ def evaluate(analysis: xr.Dataset) -> pd.DataFrame:
                              f"fibrenet analyse?)")
     singles, doubles, pairs, stiffest = _classify(analysis)
     runs = singles + doubles
-    amps = np.sort(analysis.amplitude.values.astype(float))
-    small, large = amps[0], amps[-1]
-    two_amps = len(amps) >= 2
+    small, large = _amplitudes(analysis)
     res = {}
 
-    i31 = _values(analysis["I3_I1"].sel(variant=runs, amplitude=small))
-    res["linear_at_5pc"] = ((bool(np.all(i31 < LINEAR_I3_I1)), f"{i31.max():.4f}")
-                            if i31.size else (None, "no runs"))
-    r = _mode_ratios(analysis, runs, small, range(2, 6))
-    res["mode1_at_5pc"] = ((bool(np.all(r < MINOR_MODE)), f"{r.max():.4f}")
-                           if r.size else (None, "no runs"))
-    if stiffest is not None and "loss_ratio" in analysis:
-        lr = _values(analysis["loss_ratio"].sel(variant=stiffest, amplitude=small))
-        med = float(np.median(lr)) if lr.size else np.nan
-        res["viscous_single_at_5pc"] = (bool(med > 1) if lr.size else None, f"{med:.3f}")
+    if small is not None:
+        i31 = _values(analysis["I3_I1"].sel(variant=runs, amplitude=small))
+        res["linear_at_5pc"] = ((bool(np.all(i31 < LINEAR_I3_I1)), f"{i31.max():.4f}")
+                                if i31.size else (None, "no runs"))
+        r = _mode_ratios(analysis, runs, small, range(2, 6))
+        res["mode1_at_5pc"] = ((bool(np.all(r < MINOR_MODE)), f"{r.max():.4f}")
+                               if r.size else (None, "no runs"))
+        if stiffest is not None and "loss_ratio" in analysis:
+            lr = _values(analysis["loss_ratio"].sel(variant=stiffest, amplitude=small))
+            med = float(np.median(lr)) if lr.size else np.nan
+            res["viscous_single_at_5pc"] = (bool(med > 1) if lr.size else None, f"{med:.3f}")
+        else:
+            res["viscous_single_at_5pc"] = (None, "no single network")
+        if singles and doubles:
+            zs = float(np.median(_mode_ratios(analysis, singles, small, [0])))
+            zd = float(np.median(_mode_ratios(analysis, doubles, small, [0])))
+            res["zero_mode_doubles_only"] = (
+                bool(zd >= LARGE_ZERO_MODE and zs < LARGE_ZERO_MODE),
+                f"doubles {zd:.3f}, singles {zs:.3f}")
+        else:
+            res["zero_mode_doubles_only"] = (None, "needs single and double networks")
     else:
-        res["viscous_single_at_5pc"] = (None, "no single network")
-    if singles and doubles:
-        zs = float(np.median(_mode_ratios(analysis, singles, small, [0])))
-        zd = float(np.median(_mode_ratios(analysis, doubles, small, [0])))
-        res["zero_mode_doubles_only"] = (bool(zd >= LARGE_ZERO_MODE and zs < LARGE_ZERO_MODE),
-                                         f"doubles {zd:.3f}, singles {zs:.3f}")
-    else:
-        res["zero_mode_doubles_only"] = (None, "needs single and double networks")
-    if two_amps:
+        for key in ("linear_at_5pc", "mode1_at_5pc", "viscous_single_at_5pc",
+                    "zero_mode_doubles_only"):
+            res[key] = (None, f"no amplitude below {LARGE_AMPLITUDE:g}")
+    if large is not None:
         i31 = _values(analysis["I3_I1"].sel(variant=runs, amplitude=large))
         res["nonlinear_at_100pc"] = (bool(np.all(i31 > NONLINEAR_I3_I1)), f"{i31.min():.4f}")
         r = _mode_ratios(analysis, runs, large, range(0, 6))
@@ -212,23 +230,26 @@ def evaluate(analysis: xr.Dataset) -> pd.DataFrame:
             res["double_peaks_at_100pc"] = (None, "needs single and double networks")
     else:
         for key in ("nonlinear_at_100pc", "modes_0_to_5_at_100pc", "double_peaks_at_100pc"):
-            res[key] = (None, "one amplitude only")
-    if pairs:
-        e_small = _superposition_error(analysis, pairs, small)
-        res["superposition_fails_at_5pc"] = (bool(e_small >= SUPERPOSITION_FAILS),
-                                             f"{e_small:.4f}")
-        if two_amps:
+            res[key] = (None, f"no amplitude of {LARGE_AMPLITUDE:g} or more")
+    if not pairs:
+        res["superposition_fails_at_5pc"] = (None, "no double network with its superposition")
+        res["superposition_holds_at_100pc"] = (None, "no double network with its superposition")
+    else:
+        e_small = _superposition_error(analysis, pairs, small) if small is not None else None
+        res["superposition_fails_at_5pc"] = (
+            (bool(e_small >= SUPERPOSITION_FAILS), f"{e_small:.4f}") if e_small is not None
+            else (None, f"no amplitude below {LARGE_AMPLITUDE:g}"))
+        if small is not None and large is not None:
             e_large = _superposition_error(analysis, pairs, large)
             res["superposition_holds_at_100pc"] = (
                 bool(e_large < SUPERPOSITION_FAILS and e_large < 0.5 * e_small),
                 f"{e_large:.4f}")
         else:
-            res["superposition_holds_at_100pc"] = (None, "one amplitude only")
-    else:
-        res["superposition_fails_at_5pc"] = (None, "no double network with its superposition")
-        res["superposition_holds_at_100pc"] = (None, "no double network with its superposition")
+            res["superposition_holds_at_100pc"] = (None, "needs both amplitudes")
     cycles = float(np.nanmax(analysis["cycles"].values)) if "cycles" in analysis else np.nan
-    if "transient_cycles" in analysis and runs and not cycles < LONG_TRANSIENT + 1:
+    if large is None:
+        res["long_transients"] = (None, f"no amplitude of {LARGE_AMPLITUDE:g} or more")
+    elif "transient_cycles" in analysis and runs and not cycles < LONG_TRANSIENT + 1:
         tc = _values(analysis["transient_cycles"].sel(variant=runs, amplitude=large))
         tc = tc[tc >= 0]
         med = float(np.median(tc)) if tc.size else np.nan
@@ -236,7 +257,8 @@ def evaluate(analysis: xr.Dataset) -> pd.DataFrame:
                                   f"{med:g} cycles")
     else:
         res["long_transients"] = (None, f"runs of {cycles:g} cycles")
-    if stiffest is not None and analysis.sizes["seed"] >= 2 and analysis.sizes["direction"] >= 2:
+    if (large is not None and stiffest is not None and analysis.sizes["seed"] >= 2
+            and analysis.sizes["direction"] >= 2):
         g = analysis["G1_storage"].sel(variant=stiffest, amplitude=large)
         v_seed = float(g.var("seed", ddof=1).mean("direction"))
         v_dir = float(g.var("direction", ddof=1).mean("seed"))
@@ -305,8 +327,7 @@ def per_run(analysis: xr.Dataset) -> pd.DataFrame:
     """
     singles, doubles, pairs, stiffest = _classify(analysis)
     runs = singles + doubles
-    amps = np.sort(analysis.amplitude.values.astype(float))
-    small, large = amps[0], amps[-1]
+    small, large = _amplitudes(analysis)
     rows = []
 
     def add(key, da, test):
@@ -320,14 +341,16 @@ def per_run(analysis: xr.Dataset) -> pd.DataFrame:
                                      "amplitude": float(da.amplitude), "direction": str(d),
                                      "seed": int(sd), "value": x, "meets": bool(test(x))})
 
-    sub = analysis.sel(amplitude=small, variant=runs)
-    add("linear_at_5pc", sub["I3_I1"], lambda x: x < LINEAR_I3_I1)
-    higher = xr.concat([sub["magnitude"].sel(mode=n) for n in range(2, 6)], "n").max("n")
-    add("mode1_at_5pc", higher / sub["magnitude"].sel(mode=1), lambda x: x < MINOR_MODE)
-    if stiffest is not None and "loss_ratio" in analysis:
-        add("viscous_single_at_5pc",
-            analysis["loss_ratio"].sel(amplitude=small, variant=[stiffest]), lambda x: x > 1)
-    if len(amps) >= 2:
+    if small is not None:
+        sub = analysis.sel(amplitude=small, variant=runs)
+        add("linear_at_5pc", sub["I3_I1"], lambda x: x < LINEAR_I3_I1)
+        higher = xr.concat([sub["magnitude"].sel(mode=n) for n in range(2, 6)], "n").max("n")
+        add("mode1_at_5pc", higher / sub["magnitude"].sel(mode=1), lambda x: x < MINOR_MODE)
+        if stiffest is not None and "loss_ratio" in analysis:
+            add("viscous_single_at_5pc",
+                analysis["loss_ratio"].sel(amplitude=small, variant=[stiffest]),
+                lambda x: x > 1)
+    if large is not None:
         big = analysis.sel(amplitude=large, variant=runs)
         add("nonlinear_at_100pc", big["I3_I1"], lambda x: x > NONLINEAR_I3_I1)
         c1 = big["magnitude"].sel(mode=1)
@@ -348,7 +371,7 @@ def per_run(analysis: xr.Dataset) -> pd.DataFrame:
                                 lambda x: x >= SUPERPOSITION_FAILS),
                                (large, "superposition_holds_at_100pc",
                                 lambda x: x < SUPERPOSITION_FAILS)):
-            if len(amps) < 2 and amp == large:
+            if amp is None:
                 continue
             cd, ch = _first_harmonic(analysis, d, amp), _first_harmonic(analysis, h, amp)
             err = (abs(cd - ch) / abs(ch)).drop_vars("variant", errors="ignore")
