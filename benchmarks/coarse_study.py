@@ -4,7 +4,9 @@ On a network file (the generated seed-1 network of the workflow), with the
 workflow's shear settings (BDF2, dt = 2e-3, implicit links K_c = 800,
 implicit steric contacts), first relax ``--relax-steps`` at zero strain with
 eps0 = ``--relax-eps0``, then start one simulation per preconditioner
-(``--variants``, name:coarse_modes[:coarse_refresh]) from the relaxed positions and shear them
+(``--variants``, name:coarse_modes[:coarse_refresh[:linearise]], linearise
+the contacts' linearisation point of `fibrenet.Sterics`, "current" unless
+given) from the relaxed positions and shear them
 at ``--amplitude`` with eps0 = ``--eps0``.  The simulations advance in
 interleaved blocks of ``--block`` steps (so the machine's load drifts hit
 all alike); after ``--warmup`` steps, ``--steps`` steps are counted.
@@ -47,13 +49,13 @@ def main():
     links = {"fibres": net.link_fibres, "sites": net.link_sites, "shifts": net.link_shifts,
              "rest_lengths": net.rest_lengths}
 
-    def make(flow, positions, eps0, pc="block_jacobi", modes=6, refresh=0):
+    def make(flow, positions, eps0, pc="block_jacobi", modes=6, refresh=0, lin="current"):
         return fibrenet.Simulation(
             positions, radius=net.radius, bending_stiffness=np.full(net.n_fibres, 6.557),
             dt=args.dt, flow=flow, length=net.length, volume=net.box ** 3,
             n_uniform=net.n_uniform, links=links, crosslink_stiffness=800.0, box=net.box,
             link_scheme="implicit", time_scheme="bdf2", solver_rtol=args.rtol,
-            sterics=fibrenet.Sterics(eps0) if eps0 > 0 else None,
+            sterics=fibrenet.Sterics(eps0, linearise=lin) if eps0 > 0 else None,
             preconditioner=pc, coarse_modes=modes, coarse_refresh=refresh)
 
     X = net.positions
@@ -66,11 +68,12 @@ def main():
     for v in args.variants:
         name, modes, *refresh = v.split(":")
         sims.append(make(fibrenet.OscillatoryShear(args.amplitude), X, args.eps0, name,
-                         int(modes), int(refresh[0]) if refresh else 0))
+                         int(modes), int(refresh[0]) if refresh else 0,
+                         refresh[1] if len(refresh) > 1 else "current"))
     for s in sims:
         for _ in range(args.warmup):
             s.step()
-        s.solver_iterations = s.solver_solves = s.coarse_factorisations = 0
+        s.solver.iterations = s.solver.solves = s.solver.factorisations = 0
     times = np.zeros((len(sims), args.steps // args.block))
     contacts = np.zeros(len(sims))
     stress = [None] * len(sims)
@@ -85,16 +88,18 @@ def main():
     print(f"# {args.network}: gamma_0 {args.amplitude}, eps0 {args.eps0}, dt {args.dt}, "
           f"rtol {sims[0].solver_rtol:.1e}, {args.steps} steps after {args.warmup}, "
           f"blocks of {args.block}")
-    print("| preconditioner | coarse modes | refresh above its | factorisations / step "
-          "| mean PCG its / step | ms / step (median) "
+    print("| preconditioner | linearise | coarse modes | refresh above its | factorisations / step "
+          "| coupled solves / step | PCG its / step | ms / step (median) "
           "| ratio to first (median of blocks) | contacts / step | sigma_xy at end |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for i, (v, s) in enumerate(zip(args.variants, sims)):
         name, modes, *refresh = v.split(":")
         two = name != "block_jacobi"
-        print(f"| {name} | {modes if two else '-'} | {(refresh[0] if refresh else 0) if two else '-'} | "
+        lin = refresh[1] if len(refresh) > 1 else "current"
+        print(f"| {name} | {lin} | {modes if two else '-'} | {(refresh[0] if refresh else 0) if two else '-'} | "
               f"{s.coarse_factorisations / args.steps:.2f} | "
-              f"{s.mean_solver_iterations:.2f} | {np.median(times[i]) * 1e3:.1f} | "
+              f"{s.solver_solves / args.steps:.0f} | "
+              f"{s.solver_iterations / args.steps:.2f} | {np.median(times[i]) * 1e3:.1f} | "
               f"{np.median(times[i] / times[0]):.3f} | {contacts[i] / args.steps:.0f} | "
               f"{stress[i]:.10g} |", flush=True)
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
 
 from fibrenet.analysis.rheology import fourier_coefficients, laos_metrics
@@ -52,6 +51,9 @@ def main():
     p.add_argument("--analyse", type=int, default=3)
     p.add_argument("--eps0", type=float, default=10.0)
     p.add_argument("--relax-time", type=float, default=0.1)
+    p.add_argument("--relax-ramp", type=float, default=0.5)
+    p.add_argument("--linearise", choices=["current", "predicted"], default="current",
+                   help="where the implicit contacts are linearised (ShearConfig.steric_linearise)")
     args = p.parse_args()
     work = Path(args.workdir)
     work.mkdir(parents=True, exist_ok=True)
@@ -61,12 +63,14 @@ def main():
     for amp in args.amplitudes:
         rows = []
         for dt in dts:
-            out = work / f"gamma{amp:g}_dt{dt:g}.nc"
+            tag = "" if args.linearise == "current" else f"_{args.linearise}"
+            out = work / f"gamma{amp:g}_dt{dt:g}{tag}.nc"
             if not out.exists():
                 cfg = ShearConfig(bending_stiffness=[6.557], amplitude=amp, cycles=args.cycles,
                                   dt=dt, samples_per_cycle=samples_per_cycle(dt), crosslink_stiffness=800.0,
                                   sterics=True, steric_eps0=args.eps0,
-                                  relax_time=args.relax_time, link_scheme="implicit",
+                                  relax_time=args.relax_time, relax_ramp=args.relax_ramp,
+                                  steric_linearise=args.linearise, link_scheme="implicit",
                                   time_scheme="bdf2")
                 run_shear(args.network, out, cfg, checkpoint_interval=120.0)
             with xr.open_dataset(out) as ds:

@@ -76,14 +76,17 @@ shear:
   # Sterics: implicit contacts (docs/decisions.md D19), eps0 = 10, as the paper
   # includes them. They keep fibres ~2a apart at gamma_0 = 1 (median closest
   # approach 2.4a) as docs/model.md asks; a step costs about 3x one without
-  # (docs/performance.md), and at this dt G''_1 at 5% strain is not resolved
-  # (1.6x its dt = 5e-4 value, docs/decisions.md D29). The networks are built
+  # (docs/performance.md), and at this dt G''_1 at 5% strain is not resolved:
+  # the contacts' linearisation at X^n is first order, and puts it 14% above
+  # its converged value on the seed-1 run (docs/decisions.md D35;
+  # config/predicted.yaml is the second-order treatment). The networks are built
   # without sterics (D7), so their crossing fibres are pushed apart in a
   # zero-strain relaxation of 0.1 whose strength ramps up over its first half
   # (D30). config/nosterics.yaml is the matrix without them.
   sterics: true
   steric_eps0: 10.0
   steric_scheme: implicit
+  steric_linearise: current
   relax_ramp: 0.5
   # a run the divergence guard stops (a few runs at 100% strain with sterics)
   # starts again from the network at dt = 1e-3, recorded in its file

@@ -44,8 +44,9 @@ def _shear(args) -> int:
         samples_per_cycle=args.samples_per_cycle, crosslink_stiffness=args.crosslink_stiffness,
         finite_part=args.mobility == "sbt", delta=args.delta, sterics=args.sterics,
         steric_eps0=args.steric_eps0, steric_delta=args.steric_delta,
-        steric_scheme=args.steric_scheme, relax_time=args.relax_time,
-        relax_ramp=args.relax_ramp,
+        steric_scheme=args.steric_scheme, steric_linearise=args.steric_linearise,
+        relax_time=args.relax_time,
+        relax_ramp=args.relax_ramp, relax_dt=args.relax_dt,
         link_scheme=args.link_scheme, time_scheme=args.time_scheme, theta=args.theta,
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol,
         fallback_dt=tuple(args.fallback_dt), hydrodynamics=args.hydrodynamics,
@@ -303,12 +304,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="steric kernel width, l (default: the fibre radius)")
     s.add_argument("--steric-scheme", choices=["implicit", "explicit"], default="implicit",
                    help="implicit: steric contacts linearised in the coupled solve")
+    s.add_argument("--steric-linearise", choices=["current", "predicted"], default="current",
+                   help="implicit contacts linearised at X^n (current) or also again at the "
+                        "step's first solution (predicted: second order, two solves a step)")
     s.add_argument("--relax-time", type=float, default=0.0,
                    help="time at zero strain before shearing, 1/f (relaxes construction "
                         "overlaps; 0: none)")
     s.add_argument("--relax-ramp", type=float, default=0.0,
                    help="fraction of the relaxation over which the steric strength rises "
                         "linearly to eps0 (0: full strength from the first step)")
+    s.add_argument("--relax-dt", type=float, default=None,
+                   help="time step of the zero-strain relaxation, 1/f (default: --dt)")
     s.add_argument("--link-scheme", choices=["explicit", "implicit"], default="explicit",
                    help="cross-linker time stepping (implicit: coupled PCG, larger dt)")
     s.add_argument("--time-scheme", choices=["backward_euler", "crank_nicolson", "bdf2"],

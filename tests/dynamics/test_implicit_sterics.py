@@ -1,5 +1,8 @@
 """Implicit steric contacts (core.sterics contacts + the coupled solve)."""
 
+import dataclasses
+import functools
+
 import numba
 import numpy as np
 import pytest
@@ -108,7 +111,8 @@ def test_contacts_sum_to_the_naive_pair_hessian(method):
         assert np.linalg.eigvalsh(con.hess[k]).min() > -1e-12 * scale
 
 
-def test_implicit_sterics_do_not_depend_on_the_thread_count():
+@pytest.mark.parametrize("linearise", ["current", "predicted"])
+def test_implicit_sterics_do_not_depend_on_the_thread_count(linearise):
     net = random_network(24, box=1.0, n_tangent=8, seed=2, link_cutoff=0.15)
     outs = []
     n0 = numba.get_num_threads()
@@ -118,7 +122,7 @@ def test_implicit_sterics_do_not_depend_on_the_thread_count():
             sim = fibrenet.Simulation(net.positions, radius=A, bending_stiffness=1.0, dt=1e-3,
                                       links=net.links, crosslink_stiffness=800.0, box=1.0,
                                       link_scheme="implicit", time_scheme="bdf2",
-                                      sterics=fibrenet.Sterics(1.0),
+                                      sterics=fibrenet.Sterics(1.0, linearise=linearise),
                                       flow=fibrenet.OscillatoryShear(1.0))
             contacts = []
             stress = []
@@ -134,6 +138,33 @@ def test_implicit_sterics_do_not_depend_on_the_thread_count():
     assert np.array_equal(outs[0][1], outs[1][1])
 
 
+def test_predicted_linearisation_resumes_bit_for_bit():
+    """The corrector keeps no state of its own: 10 steps, `get_state`, a new
+    simulation restored with `set_state` and 10 more steps give the positions
+    and stress of 20 uninterrupted steps, bit for bit."""
+    net = random_network(24, box=1.0, n_tangent=8, seed=2, link_cutoff=0.15)
+
+    def make():
+        return fibrenet.Simulation(net.positions, radius=A, bending_stiffness=1.0, dt=1e-3,
+                                   links=net.links, crosslink_stiffness=800.0, box=1.0,
+                                   link_scheme="implicit", time_scheme="bdf2",
+                                   sterics=fibrenet.Sterics(1.0, linearise="predicted"),
+                                   flow=fibrenet.OscillatoryShear(1.0))
+    whole = make()
+    for _ in range(20):
+        _, other_w = whole.step()
+    first = make()
+    for _ in range(10):
+        first.step()
+    second = make()
+    second.set_state(first.get_state())
+    for _ in range(10):
+        _, other_s = second.step()
+    assert whole.last_contact_count > 0
+    assert np.array_equal(whole.positions, second.positions)
+    assert np.array_equal(other_w, other_s)
+
+
 def test_sterics_argument_is_validated():
     with pytest.raises(ValueError, match="eps0"):
         fibrenet.Sterics(-1.0)
@@ -142,6 +173,21 @@ def test_sterics_argument_is_validated():
     with pytest.raises(ValueError, match="box"):
         fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=1e-3,
                             sterics=fibrenet.Sterics(1.0))
+
+
+@functools.lru_cache(maxsize=None)
+def _bdf2_cross(scheme, dt, lin):
+    """Two overlapping fibres in oscillatory shear to t = 0.004 with BDF2:
+    (positions, coupled solves); cached, as several tests compare the same runs."""
+    sim = fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=dt, box=1.5,
+                              sterics=fibrenet.Sterics(1.0, scheme=scheme, linearise=lin),
+                              flow=fibrenet.OscillatoryShear(1.0), time_scheme="bdf2",
+                              sample_interval=dt)
+    for _ in range(int(round(0.004 / dt))):
+        sim.step()
+    X = sim.positions
+    X.flags.writeable = False
+    return X, sim.solver_solves
 
 
 @pytest.mark.parametrize("linearise", ["current", "assembly"])
@@ -154,23 +200,39 @@ def test_bdf2_sterics_converge_for_both_linearisation_points(linearise):
     shows the same ratios (2.1, 1.5, 1.6, 2.0), so the pre-asymptotic wobble
     is the contacts', not the time scheme's.  First order (not second: the
     clipped Hessian), asserted on the finest halving."""
-    def run(scheme, dt, lin):
-        sim = fibrenet.Simulation(X_CROSS, radius=A, bending_stiffness=1.0, dt=dt, box=1.5,
-                                  sterics=fibrenet.Sterics(1.0, scheme=scheme, linearise=lin),
-                                  flow=fibrenet.OscillatoryShear(1.0), time_scheme="bdf2",
-                                  sample_interval=dt)
-        for _ in range(int(round(0.004 / dt))):
-            sim.step()
-        return sim.positions
-
-    ref = run("explicit", 5e-7, "assembly")
+    ref = _bdf2_cross("explicit", 5e-7, "assembly")[0]
     dts = np.array([1e-4, 5e-5, 2.5e-5, 1.25e-5])
-    err = np.array([np.abs(run("implicit", dt, linearise) - ref).max() for dt in dts])
+    err = np.array([np.abs(_bdf2_cross("implicit", dt, linearise)[0] - ref).max()
+                    for dt in dts])
     assert np.all(np.diff(err) < 0), err
     assert 1.7 < err[-2] / err[-1] < 2.3, err
     assert err[0] < 3e-4
     with pytest.raises(ValueError, match="linearise"):
         fibrenet.Sterics(1.0, linearise="midpoint")
+
+
+def test_predicted_linearisation_is_second_order():
+    """The contacts found, evaluated and linearised again at the step's first
+    solution (``linearise="predicted"``) make BDF2 with implicit contacts
+    second order: the same two fibres as above against the explicit
+    dt = 5e-7 answer.  Measured errors for dt = 1e-4 ... 3.125e-6: 7.9e-5,
+    5.4e-5, 3.2e-5, 1.5e-5, 4.4e-6, 1.1e-6 (ratios 1.46, 1.66, 2.21, 3.33,
+    4.01), against 2.0e-4 ... 1.6e-5 at first order for "current" (ratio
+    2.07 on the finest halving).  Asserted: below "current" at the four dt
+    of the test above, monotone, and the finest halving's ratio within 15%
+    of 4 (first order would give 2)."""
+    ref = _bdf2_cross("explicit", 5e-7, "assembly")[0]
+    shared = [1e-4, 5e-5, 2.5e-5, 1.25e-5]        # the runs of the test above
+    for dt in shared:
+        assert (np.abs(_bdf2_cross("implicit", dt, "predicted")[0] - ref).max()
+                < np.abs(_bdf2_cross("implicit", dt, "current")[0] - ref).max()), dt
+    dts = shared + [6.25e-6, 3.125e-6]
+    err = np.array([np.abs(_bdf2_cross("implicit", dt, "predicted")[0] - ref).max()
+                    for dt in dts])
+    assert np.all(np.diff(err) < 0), err
+    assert 3.4 < err[-2] / err[-1] < 4.6, err
+    # two coupled solves per step with contacts (40 steps of 1e-4)
+    assert _bdf2_cross("implicit", 1e-4, "predicted")[1] == 2 * 40
 
 
 def test_set_steric_strength_is_a_simulation_built_at_that_strength():
@@ -215,3 +277,14 @@ def test_ramped_relaxation_separates_crossing_fibres(tmp_path):
     assert '"relax_ramp": 0.5' in ds.attrs["config"]
     with pytest.raises(ValueError, match="relax_ramp"):
         ShearConfig(bending_stiffness=[1.0], amplitude=0.05, relax_ramp=1.5).validate()
+    # relax_dt: the relaxation at its own time step, the same for runs at any dt
+    relaxed = []
+    for dt in (2e-3, 1e-3):
+        c = dataclasses.replace(cfg, dt=dt, relax_dt=5e-4)
+        d = run_shear(tmp_path / "cross.nc", tmp_path / f"run{dt:g}.nc", c)
+        relaxed.append((d.attrs["relax_steps"], d.attrs["relax_shear_stress_end"],
+                        d.attrs["relax_min_steric_distance"]))
+    assert relaxed[0] == relaxed[1] and relaxed[0][0] == 200, relaxed
+    for bad in (0.0, -1e-3, float("nan")):
+        with pytest.raises(ValueError, match="relax_dt"):
+            ShearConfig(bending_stiffness=[1.0], amplitude=0.05, relax_dt=bad).validate()

@@ -378,3 +378,18 @@ def test_run_with_inter_fibre_hydrodynamics_resumes_bitwise(tmp_path):
     resumed = run_shear(path, tmp_path / "part.nc", cfg)
     for name in ("stress", "shear_stress", "final_positions"):
         assert np.array_equal(full[name].values, resumed[name].values), name
+
+
+def test_late_options_at_their_default_keep_the_run_identity():
+    """The digest that matches checkpoints leaves out the options added after
+    runs existed while they are at their default (a run that does not use them
+    resumes its checkpoint), and changes with them otherwise."""
+    import hashlib
+    import json
+    from dataclasses import asdict, replace
+    cfg = ShearConfig(bending_stiffness=[6.557], amplitude=0.05, sterics=True)
+    old = {k: v for k, v in asdict(cfg).items() if k not in ("steric_linearise", "relax_dt")}
+    blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
+    assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
+    assert replace(cfg, steric_linearise="predicted").digest("abc") != cfg.digest("abc")
+    assert replace(cfg, relax_dt=5e-4).digest("abc") != cfg.digest("abc")

@@ -120,6 +120,20 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir)
     assert "--hydro" not in matrix.stdout
 
 
+def test_predicted_layer_plans_the_matrix_with_the_second_order_contacts(workdir):
+    """config/predicted.yaml: the 90 runs of the matrix with the contacts
+    linearised again at each step's first solution and the relaxation at
+    dt = 5e-4, into results/predicted; the default matrix keeps its command."""
+    res = snakemake(workdir, "-n", "--printshellcmds", "--configfile", "config/predicted.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 90
+    assert all("--steric-linearise predicted " in line and "--relax-ramp 0.5 --relax-dt 0.0005 "
+               in line and "results/predicted/runs/" in line for line in shear)
+    matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
+    assert "--steric-linearise" not in matrix.stdout and "--relax-dt" not in matrix.stdout
+
+
 def test_cycles20_layer_plans_the_flow_x_runs_at_100pc_for_20_cycles(workdir):
     res = snakemake(workdir, "-n", "--printshellcmds", "results/cycles20/matrix_findings.csv",
                     "--configfile", "config/cycles20.yaml")

@@ -131,12 +131,17 @@ def steric_args(sh=None):
     if sh.get("sterics", False):
         out = (f"--sterics --steric-eps0 {sh.get('steric_eps0', 1.0)} "
                f"--steric-scheme {sh.get('steric_scheme', 'implicit')}")
+        lin = sh.get("steric_linearise", "current")
+        if lin != "current":
+            out += f" --steric-linearise {lin}"
     else:
         out = "--no-sterics"
     relax = sh.get("relax_time", 0.0)
     ramp = sh.get("relax_ramp", 0.0)
+    relax_dt = sh.get("relax_dt")
     return (out + (f" --relax-time {relax}" if relax else "")
-            + (f" --relax-ramp {ramp}" if relax and ramp else ""))
+            + (f" --relax-ramp {ramp}" if relax and ramp else "")
+            + (f" --relax-dt {relax_dt}" if relax and relax_dt else ""))
 
 
 def shear_options(sh):

@@ -91,8 +91,14 @@ properties:
       sterics: {type: boolean, default: false}
       steric_eps0: {type: number, minimum: 0, default: 1.0}
       steric_scheme: {type: string, enum: [implicit, explicit], default: implicit}
+      steric_linearise:
+        type: string
+        enum: [current, predicted]
+        default: current
+        description: "implicit contacts linearised at X^n (current), or again at the step's first solution (predicted: second order in dt, two coupled solves per step)"
       relax_time: {type: number, minimum: 0, default: 0.0}
       relax_ramp: {type: number, minimum: 0, maximum: 1, default: 0.0}
+      relax_dt: {$ref: "#/definitions/positive_number", description: "time step of the zero-strain relaxation (default: dt)"}
       fallback_dt:
         type: array
         items: {type: number, exclusiveMinimum: 0}

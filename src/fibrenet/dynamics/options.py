@@ -72,7 +72,7 @@ class Sterics:
     contact_bin : int
         Length of a contact bin along each fibre in units of the cut-off
         4 delta (`core.sterics.CONTACT_BIN`).
-    linearise : {"current", "assembly"}
+    linearise : {"current", "assembly", "predicted"}
         Where the steric forces are evaluated and linearised: at the current
         state X^n, or at the step's assembly configuration (the
         extrapolation ``2 X^n - X^{n-1}`` of BDF2, the extrapolated midpoint
@@ -81,6 +81,12 @@ class Sterics:
         and eps0 = 10 "assembly" let fibres come within 0.02 a, "current"
         kept them about 2 a apart (docs/decisions.md D18).  Both are consistent;
         "current" is first order in the steric force's Hessian error.
+        "predicted": "current", then the contacts found, evaluated and
+        linearised again at that solution (the predicted X^{n+1}) and the
+        step solved again: a predictor-corrector whose linearisation error is
+        second order (two coupled solves per step; docs/decisions.md D35).
+        A step without implicit links and without contacts at X^n takes the
+        fused one-pass kernel and no corrector.
     skin : float
         Reach of the steric pair list beyond the cut-off, in units of delta
         (`core.sterics.pairs.StericPairList`): the pair search runs again only
@@ -105,8 +111,8 @@ class Sterics:
         if self.scheme not in ("implicit", "explicit"):
             raise ValueError(f"sterics.scheme must be 'implicit' or 'explicit', "
                              f"got {self.scheme!r}")
-        if self.linearise not in ("current", "assembly"):
-            raise ValueError(f"sterics.linearise must be 'current' or 'assembly', "
+        if self.linearise not in ("current", "assembly", "predicted"):
+            raise ValueError(f"sterics.linearise must be 'current', 'assembly' or 'predicted', "
                              f"got {self.linearise!r}")
         if int(self.contact_bin) < 1:
             raise ValueError(f"sterics.contact_bin must be >= 1, got {self.contact_bin!r}")

@@ -531,8 +531,9 @@ class Simulation:
                 X_a, X_n, g_a, g_t, self.groups, self.n_groups)
             forces = forces + link_force
         contact = None
+        forces_ns = forces
         if self.sterics is not None:
-            if self.sterics.linearise == "current":
+            if self.sterics.linearise in ("current", "predicted"):
                 # about X^n: robust for stiff contacts (see `Sterics`)
                 tau_l, xmp_l, g_l = self.tau, self.xmp, g0
                 X_l = positions_from_state(tau_l, xmp_l, d.chi)
@@ -560,8 +561,25 @@ class Simulation:
             if self._n_links:
                 other[:, 0] = link_stress
         else:
+            lagged = None
+            if self.sterics is not None and self.sterics.linearise == "predicted":
+                lagged = (self.last_forces[:, 0].copy(), self._tension.copy())
             self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
                              implicit, r_a, f_lin, contact, other)
+            if lagged is not None:
+                # corrector: the contacts again, found, evaluated and
+                # linearised at the predicted X^{n+1} (strain at the target
+                # time), the same step solved again from the predicted alpha;
+                # the lagged tension of the implicit tension stiffness is the
+                # predictor's
+                self.last_forces[:, 0], self._tension[:] = lagged
+                g_t = self.flow.strain(t_t)
+                X_p = positions_from_state(self._tau_new, self._xmp_new, d.chi)
+                tau_p, xmp_p = self._tau_new.copy(), self._xmp_new.copy()
+                forces, contact = self._steric_forces(X_p, tau_b, xmp_b, tau_p, xmp_p, g_t, g_t,
+                                                      forces_ns, other)
+                self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra,
+                                 t0, implicit, r_a, f_lin, contact, other)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         check_divergence(self, self._tau_new, self._xmp_new, t0, g0, self.flow.strain(t1),

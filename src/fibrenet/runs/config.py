@@ -14,6 +14,10 @@ from .frame import DIRECTION_PERMUTATION
 
 __all__ = ["ShearConfig"]
 
+#: options added after runs existed, with the default that leaves a run's
+#: digest unchanged
+_LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None}
+
 
 @dataclass
 class ShearConfig:
@@ -38,7 +42,10 @@ class ShearConfig:
         Steric repulsion on/off; ``steric_eps0`` its strength,
         ``steric_delta`` its width (default: the fibre radius),
         ``steric_scheme`` "implicit" (contacts in the coupled solve, default)
-        or "explicit" (see `fibrenet.Sterics`).
+        or "explicit" (see `fibrenet.Sterics`); ``steric_linearise`` where
+        implicit contacts are linearised: "current" (X^n, default) or
+        "predicted" (again at the step's first solution, second order; see
+        `fibrenet.Sterics`).
     relax_time : float
         Time at zero strain (no flow, links and sterics as in the run) before
         the shear starts: with sterics it removes overlaps, not the prestress
@@ -50,6 +57,11 @@ class ShearConfig:
         without sterics has crossing fibres, which full strength pushes
         apart by a large fraction of their length in one step (the
         divergence guard stops the run); the ramp moves them apart gradually.
+    relax_dt : float or None
+        Time step of the relaxation (None: the run's ``dt``).  The relaxed
+        state depends on the relaxation's time step; a fixed small one
+        gives every run of a network, at any ``dt`` and after a fallback to
+        a smaller one, the same starting state (docs/decisions.md D35).
     link_scheme : {"explicit", "implicit"}
         Cross-linker time stepping (see ``fibrenet.core.coupled``).
     time_scheme : {"backward_euler", "crank_nicolson", "bdf2"}
@@ -97,8 +109,10 @@ class ShearConfig:
     steric_eps0: float = 1.0
     steric_delta: float | None = None
     steric_scheme: str = "implicit"
+    steric_linearise: str = "current"
     relax_time: float = 0.0
     relax_ramp: float = 0.0
+    relax_dt: float | None = None
     link_scheme: str = "explicit"
     time_scheme: TimeScheme = "backward_euler"
     theta: float = 0.5
@@ -159,9 +173,17 @@ class ShearConfig:
             raise ValueError(f"relax_time must be >= 0, got {self.relax_time!r}")
         if not (isinstance(self.relax_ramp, (int, float)) and 0 <= self.relax_ramp <= 1):
             raise ValueError(f"relax_ramp must be in [0, 1], got {self.relax_ramp!r}")
+        if self.relax_dt is not None and not (isinstance(self.relax_dt, (int, float))
+                                              and math.isfinite(self.relax_dt)
+                                              and self.relax_dt > 0):
+            raise ValueError(f"relax_dt must be > 0 (or None: the run's dt), "
+                             f"got {self.relax_dt!r}")
         if self.steric_scheme not in ("explicit", "implicit"):
             raise ValueError(f"steric_scheme must be explicit or implicit, "
                              f"got {self.steric_scheme!r}")
+        if self.steric_linearise not in ("current", "predicted"):
+            raise ValueError(f"steric_linearise must be current or predicted, "
+                             f"got {self.steric_linearise!r}")
 
     def hydrodynamics_options(self) -> Hydrodynamics | None:
         """The `Hydrodynamics` of the run, or None when ``hydrodynamics`` is off
@@ -181,6 +203,11 @@ class ShearConfig:
                              f"1/(frequency*samples_per_cycle)")
 
     def digest(self, network_digest: str) -> str:
-        """Hash identifying this run (config + network) for checkpoint matching."""
-        blob = json.dumps({"config": asdict(self), "network": network_digest}, sort_keys=True)
+        """Hash identifying this run (config + network) for checkpoint matching.
+
+        Options added after runs existed (`_LATE_DEFAULTS`) are left out at
+        their default, so a run that does not use them keeps its identity."""
+        cfg = {k: v for k, v in asdict(self).items()
+               if not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
+        blob = json.dumps({"config": cfg, "network": network_digest}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]

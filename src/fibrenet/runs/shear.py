@@ -160,15 +160,16 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
         n_steps = int(round(cfg.cycles / (cfg.frequency * cfg.dt)))
         n_samples = n_steps // steps_per_sample
         flow = OscillatoryShear(cfg.amplitude, cfg.frequency)
-        sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme)
+        sterics = (Sterics(cfg.steric_eps0, cfg.steric_delta, cfg.steric_scheme,
+                           linearise=cfg.steric_linearise)
                    if cfg.sterics else None)
         links = {"fibres": net.link_fibres, "sites": net.link_sites,
                  "shifts": relabel(net.link_shifts, cfg.direction),
                  "rest_lengths": net.rest_lengths}
 
-        def make_sim(positions, flow_):
+        def make_sim(positions, flow_, dt=cfg.dt):
             return Simulation(positions, radius=net.radius,
-                              bending_stiffness=ei, dt=cfg.dt, flow=flow_,
+                              bending_stiffness=ei, dt=dt, flow=flow_,
                               mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
                               length=net.length, volume=net.box ** 3, groups=groups,
                               n_uniform=net.n_uniform, links=links,
@@ -217,8 +218,9 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                 # zero-strain relaxation of the frozen network (links and sterics on,
                 # no flow): construction leaves overlaps and a residual stress.
                 # Short and deterministic: an interrupted relaxation starts again.
-                relax = make_sim(sim.positions, NoFlow())
-                n_relax = int(round(cfg.relax_time / cfg.dt))
+                relax_dt = cfg.dt if cfg.relax_dt is None else cfg.relax_dt
+                relax = make_sim(sim.positions, NoFlow(), relax_dt)
+                n_relax = int(round(cfg.relax_time / relax_dt))
                 f_ax = 0                                   # solver frame: flow x, gradient y
                 sig = []
                 n_ramp = int(round(cfg.relax_ramp * n_relax)) if sterics is not None else 0
