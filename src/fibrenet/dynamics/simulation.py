@@ -563,16 +563,15 @@ class Simulation:
         else:
             lagged = None
             if self.sterics is not None and self.sterics.linearise == "predicted":
-                lagged = (self.last_forces[:, 0].copy(), self._tension.copy())
+                lagged = self.last_forces[:, 0].copy()
             self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
                              implicit, r_a, f_lin, contact, other)
             if lagged is not None:
                 # corrector: the contacts again, found, evaluated and
                 # linearised at the predicted X^{n+1} (strain at the target
-                # time), the same step solved again from the predicted alpha;
-                # the lagged tension of the implicit tension stiffness is the
-                # predictor's
-                self.last_forces[:, 0], self._tension[:] = lagged
+                # time), the same step solved again from the predicted alpha,
+                # with the predictor's lagged tension in the tension stiffness
+                self.last_forces[:, 0] = lagged
                 g_t = self.flow.strain(t_t)
                 X_p = positions_from_state(self._tau_new, self._xmp_new, d.chi)
                 tau_p, xmp_p = self._tau_new.copy(), self._xmp_new.copy()
