@@ -393,3 +393,44 @@ def nonaffine_moves(tau, xmp, tau_new, xmp_new, chi, dg):
     d = X1 - X0
     d[..., 0] -= dg * X0[..., 1]
     return np.linalg.norm(d, axis=2).max(axis=1)
+
+
+# ---------------------------------------------------------------------------
+# implicit steric contacts as point pairs (fibrenet.dynamics.contacts)
+# ---------------------------------------------------------------------------
+def linearise_contacts(con, nodes, chi, X_a, X_b, box, g_a, g_t):
+    """Contact by contact, with Lagrange interpolation written out: the two
+    points' node rows, the stiffness k_n n n^T along the force direction n
+    (k_n = n^T H n), the offset force -k_n n n^T e of the points' relative
+    motion e from X_a to X_b (plus the image's strain shift in x), the
+    contact vector at X_a, and the nodal forces the offsets spread."""
+    nodes = np.asarray(nodes, dtype=float)
+
+    def row(t):
+        out = np.empty(len(nodes))
+        for m, xm in enumerate(nodes):
+            out[m] = np.prod([(t - xk) / (xm - xk) for k, xk in enumerate(nodes) if k != m])
+        return out
+
+    nc = len(con.fibres)
+    rows = np.array([[row(t) for t in con.s[l]] for l in range(nc)]).reshape(nc, 2, len(nodes))
+    hess, f_off, r = [], [], []
+    forces = np.zeros_like(X_a)
+    for l in range(nc):
+        i, j = con.fibres[l]
+        pa = [rows[l, 0] @ X_a[i], rows[l, 1] @ X_a[j]]
+        e = np.zeros(3)
+        if X_b is not None:
+            e = (rows[l, 0] @ X_b[i] - pa[0]) - (rows[l, 1] @ X_b[j] - pa[1])
+        e[0] -= box * con.image_y[l] * (g_t - g_a)
+        fn = np.linalg.norm(con.force[l])
+        n = con.force[l] / fn if fn > 0 else np.zeros(3)
+        h = (n @ con.hess[l] @ n) * np.outer(n, n)
+        f = -h @ e
+        hess.append(h)
+        f_off.append(f)
+        r.append(pa[0] - pa[1] - con.offset[l])
+        forces[i] += np.outer(rows[l, 0], f)
+        forces[j] -= np.outer(rows[l, 1], f)
+    return {"rows": rows, "row_chi": rows @ chi, "hess": np.array(hess), "f": np.array(f_off),
+            "r": np.array(r), "forces": forces}

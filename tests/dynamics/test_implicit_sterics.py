@@ -10,10 +10,11 @@ import pytest
 import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.core.sterics import steric_forces, steric_grid
+from fibrenet.dynamics.contacts import linearise_contacts
 from fibrenet.networks.random import random_network
 from fibrenet.dynamics.simulation import FibreBlowUp
 
-from naive import steric_contact_sums
+from naive import linearise_contacts as naive_linearise_contacts, steric_contact_sums
 
 A = 0.008
 # two straight fibres crossing at ~73 degrees, centrelines 0.5 a apart
@@ -109,6 +110,38 @@ def test_contacts_sum_to_the_naive_pair_hessian(method):
         assert np.abs(got[key][4] - ref[key][4]).max() < 1e-10 * fscale
     for k in range(len(con.fibres)):
         assert np.linalg.eigvalsh(con.hess[k]).min() > -1e-12 * scale
+
+
+@pytest.mark.parametrize("moved", [False, True])
+def test_linearised_contacts_match_the_naive_reference(moved):
+    """The contacts of a sheared random network as point pairs: rows, stiffness,
+    offset forces, contact vectors and the spread nodal forces against the
+    contact-by-contact reference with Lagrange products.  Each entry is a sum
+    of at most N+1 products of O(1) terms, so 1e-11 of its scale bounds the
+    round-off (Lagrange rows on 10 Chebyshev nodes are O(1))."""
+    net = random_network(20, box=0.8, n_tangent=8, seed=4, link_cutoff=0.0)
+    disc = discretisation(8)
+    box, g_a, g_t = 0.8, 0.37, 0.41
+    X_a = net.positions
+    _, con = steric_forces(X_a, disc, box, g_a, A, 1.0, contacts=True)
+    # some contacts with an image across the gradient boundary (strain shift)
+    assert len(con.fibres) >= 5 and np.count_nonzero(con.image_y) >= 2
+    # two contacts put on nodes (the exact-node branch of the rows)
+    s = con.s.copy()
+    s[0, 0] = disc.s_position[3]
+    s[1, 1] = disc.s_position[0]
+    con = con._replace(s=s)
+    X_b = X_a + 0.01 * np.random.default_rng(3).standard_normal(X_a.shape) if moved else None
+    forces = np.zeros_like(X_a)
+    got = linearise_contacts(con, disc, X_a, X_b, box, g_a, g_t, forces)
+    ref = naive_linearise_contacts(con, disc.s_position, disc.chi, X_a, X_b, box, g_a, g_t)
+    for key in ("rows", "row_chi", "hess", "f", "r"):
+        scale = max(1.0, np.abs(ref[key]).max())
+        assert np.abs(got[key] - ref[key]).max() < 1e-11 * scale, key
+    assert np.abs(forces - ref["forces"]).max() < 1e-11 * max(1.0, np.abs(ref["forces"]).max())
+    assert got["rows"][0, 0, 3] == 1.0 and got["rows"][1, 1, 0] == 1.0
+    if moved:
+        assert np.abs(ref["f"]).max() > 0
 
 
 @pytest.mark.parametrize("linearise", ["current", "predicted"])

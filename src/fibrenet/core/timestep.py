@@ -394,6 +394,27 @@ def _node_basis(c, n_tan):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
+def add_generalised_force(F, chi, V, status, rhs):
+    """``rhs += K^T F`` per fibre, with ``K[:, c] = chi[:, k_c] ⊗ v_c`` (the
+    nodal forces F (n_fibres, N+1, 3) as generalised forces on the step
+    unknowns alpha); fibres whose ``status`` is not OK are skipped."""
+    nf = F.shape[0]
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    n_alpha = 2 * n_tan + 3
+    for f in prange(nf):
+        if status[f] != STATUS_OK:
+            continue
+        for c in range(n_alpha):
+            k = c // 2 if c < 2 * n_tan else n_tan
+            acc = 0.0
+            for j in range(n_pos):
+                acc += chi[j, k] * (F[f, j, 0] * V[f, c, 0] + F[f, j, 1] * V[f, c, 1]
+                                    + F[f, j, 2] * V[f, c, 2])
+            rhs[f, c] += acc
+
+
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     """Treat the geometric stiffness of fibre tension implicitly (in place on A).
 

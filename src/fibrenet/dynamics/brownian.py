@@ -67,8 +67,8 @@ from numba import njit, prange
 from ..core.jit import FASTMATH
 from ..core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
 from ..core.mobility import straight_rod_mobility
-from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, assemble_fibres, fill_frame,
-                            positions_from_state, rotate_tangent, solve_fibre_blocks)
+from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, add_generalised_force,
+                            assemble_fibres, fill_frame, positions_from_state, rotate_tangent, solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
 #: mobility of the Brownian step (see the module docstring)
@@ -145,25 +145,6 @@ def _projected_brownian_force(LG, xi, W, chi, chi_inv, tau, scale, status, out):
                 for k in range(n_pos):
                     acc += chi_inv[k, j] * y[k, a]
                 out[f, j, a] = acc
-
-
-@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def _generalised_rhs(F, chi, V, status, rhs):
-    """``rhs += K^T F`` with ``K[:, c] = chi[:, k_c] ⊗ v_c``."""
-    nf = F.shape[0]
-    n_pos = chi.shape[0]
-    n_tan = n_pos - 1
-    n_alpha = 2 * n_tan + 3
-    for f in prange(nf):
-        if status[f] != STATUS_OK:
-            continue
-        for c in range(n_alpha):
-            k = c // 2 if c < 2 * n_tan else n_tan
-            acc = 0.0
-            for j in range(n_pos):
-                acc += chi[j, k] * (F[f, j, 0] * V[f, c, 0] + F[f, j, 1] * V[f, c, 1]
-                                    + F[f, j, 2] * V[f, c, 2])
-            rhs[f, c] += acc
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -415,7 +396,7 @@ class BrownianFibres:
         if self.kT > 0:
             _projected_brownian_force(self._LG, xi, d.W, d.chi, d.chi_inv, self.tau,
                                       math.sqrt(2.0 * self.kT / dt), self._status, self._FP)
-            _generalised_rhs(self._FP, d.chi, self._V, self._status, self._rhs)
+            add_generalised_force(self._FP, d.chi, self._V, self._status, self._rhs)
             if self.modified_noise:
                 # 2b. modified backward Euler: an O(1) extra generalised force with
                 # covariance kT EI B_v makes the stationary variance of every linear
@@ -493,7 +474,7 @@ class BrownianFibres:
                             self._n_clamped)
             self._check("mobility factorisation failed (RFD)")
             self._rhs2[:] = 0.0
-            _generalised_rhs(F_t, d.chi, self._V2, self._status, self._rhs2)
+            add_generalised_force(F_t, d.chi, self._V2, self._status, self._rhs2)
             solve_fibre_blocks(self._A2, self._rhs2, self._alpha2, self._status)
             self._check("RFD solve failed")
             u.append(_ambient_velocity(self._alpha2, self._V2))

@@ -13,8 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.chebyshev import interpolation_matrix
+from numba import njit
+
+from ..core.chebyshev import barycentric_weights
 from ..core.coupled import scatter_pair_forces
+from ..core.jit import FASTMATH
 
 __all__ = ["linearise_contacts"]
 
@@ -44,30 +47,99 @@ def linearise_contacts(con, disc, X_a, X_b, box: float, g_a: float, g_t: float,
     contact vectors at X_a and ``f`` (nc, 3) the offset forces.
     """
     nc = len(con.fibres)
-    n_pos = disc.s_position.shape[0]
-    rows = interpolation_matrix(disc.s_position, con.s.reshape(-1)).reshape(nc, 2, n_pos)
-    rows = np.ascontiguousarray(rows)
-    Xa_c = np.einsum("lem,lemk->lek", rows, X_a[con.fibres])
-    if X_b is None:
-        e = np.zeros((nc, 3))
-    else:
-        dX = np.einsum("lem,lemk->lek", rows, X_b[con.fibres]) - Xa_c
-        e = dX[:, 0] - dX[:, 1]
-    # the image of a contact across the gradient boundary moves with the strain
-    e[:, 0] -= box * con.image_y * (g_t - g_a)
-    # implicit stiffness: the contact's PSD Hessian along its force direction
-    # only.  The full PSD sum also stiffens the tangential directions (sliding
-    # of a crossing), where the true force has no such stiffness; measured to
-    # freeze crossings and inflate the stress 10x at eps0 = 10
-    # (docs/decisions.md D17)
-    fn = np.linalg.norm(con.force, axis=1)
-    n = con.force / np.where(fn > 0, fn, 1.0)[:, None]
-    k_n = np.einsum("la,lab,lb->l", n, con.hess, n)
-    hess = np.ascontiguousarray(np.where(fn > 0, k_n, 0.0)[:, None, None]
-                                * n[:, :, None] * n[:, None, :])
-    f_off = -np.einsum("lab,lb->la", hess, e)
+    nodes = np.ascontiguousarray(disc.s_position, dtype=float)
+    n_pos = nodes.shape[0]
+    w = barycentric_weights(nodes)
+    atol = 1e-14 * max(1.0, float(np.ptp(nodes)))
+    rows = np.empty((nc, 2, n_pos))
+    row_chi = np.empty((nc, 2, n_pos))
+    hess = np.empty((nc, 3, 3))
+    f_off = np.empty((nc, 3))
+    r = np.empty((nc, 3))
+    has_b = X_b is not None
+    _linearise_into(np.ascontiguousarray(con.fibres), np.ascontiguousarray(con.s, dtype=float),
+                    np.ascontiguousarray(con.hess), np.ascontiguousarray(con.offset),
+                    np.ascontiguousarray(con.image_y, dtype=float),
+                    np.ascontiguousarray(con.force), nodes, w, atol, disc.chi, X_a,
+                    X_b if has_b else X_a, has_b, float(box) * (g_t - g_a),
+                    rows, row_chi, hess, f_off, r)
     scatter_pair_forces(con.fibres, rows, f_off, forces)
-    r = Xa_c[:, 0] - Xa_c[:, 1] - con.offset
-    return {"fibres": con.fibres, "hess": hess, "rows": rows,
-            "row_chi": np.ascontiguousarray(rows @ disc.chi),
-            "r": np.ascontiguousarray(r), "f": f_off}
+    return {"fibres": con.fibres, "hess": hess, "rows": rows, "row_chi": row_chi,
+            "r": r, "f": f_off}
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def _linearise_into(fibres, s, con_hess, offset, image_y, force, nodes, w, atol, chi, X_a,
+                    X_b, has_b, shift, rows, row_chi, hess, f_off, r):
+    """Per contact: the interpolation rows of its two points (barycentric,
+    second kind; a point on a node takes that node), the points at X_a (and
+    their motion to X_b), the stiffness ``k_n n n^T`` along the summed force
+    direction n (``k_n = n^T H n``; zero without force), the offset force
+    ``-k_n n n^T e`` of the motion e (with the image's strain shift ``shift``
+    = L (g_t - g_a) times ``image_y`` in x) and the contact vector at X_a."""
+    nc = fibres.shape[0]
+    n_pos = nodes.shape[0]
+    pa = np.empty((2, 3))
+    pb = np.empty((2, 3))
+    e = np.empty(3)
+    n = np.empty(3)
+    for l in range(nc):
+        for side in range(2):
+            t = s[l, side]
+            hit = -1
+            for m in range(n_pos):
+                if abs(t - nodes[m]) <= atol:
+                    hit = m
+                    break
+            row = rows[l, side]
+            if hit >= 0:
+                for m in range(n_pos):
+                    row[m] = 0.0
+                row[hit] = 1.0
+            else:
+                tot = 0.0
+                for m in range(n_pos):
+                    row[m] = w[m] / (t - nodes[m])
+                    tot += row[m]
+                for m in range(n_pos):
+                    row[m] = row[m] / tot
+            fib = fibres[l, side]
+            for a in range(3):
+                acc = 0.0
+                accb = 0.0
+                for m in range(n_pos):
+                    acc += row[m] * X_a[fib, m, a]
+                    accb += row[m] * X_b[fib, m, a]
+                pa[side, a] = acc
+                pb[side, a] = accb
+            for k in range(n_pos):
+                acc = 0.0
+                for m in range(n_pos):
+                    acc += row[m] * chi[m, k]
+                row_chi[l, side, k] = acc
+        for a in range(3):
+            if has_b:
+                e[a] = (pb[0, a] - pa[0, a]) - (pb[1, a] - pa[1, a])
+            else:
+                e[a] = 0.0
+            r[l, a] = pa[0, a] - pa[1, a] - offset[l, a]
+        e[0] -= shift * image_y[l]
+        fn = np.sqrt(force[l, 0] ** 2 + force[l, 1] ** 2 + force[l, 2] ** 2)
+        k_n = 0.0
+        if fn > 0.0:
+            for a in range(3):
+                n[a] = force[l, a] / fn
+            for a in range(3):
+                for b in range(3):
+                    k_n += n[a] * con_hess[l, a, b] * n[b]
+        else:
+            for a in range(3):
+                n[a] = 0.0
+        for a in range(3):
+            for b in range(3):
+                hess[l, a, b] = k_n * n[a] * n[b]
+        for a in range(3):
+            acc = 0.0
+            for b in range(3):
+                acc += hess[l, a, b] * e[b]
+            f_off[l, a] = -acc

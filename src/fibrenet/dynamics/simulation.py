@@ -23,7 +23,7 @@ from ..core.sterics import StericPairList, steric_forces
 from ..core.coupled import (implicit_pair_correction, link_ends_by_fibre, point_jacobians,
                            scatter_pair_forces)
 from ..core.link_kernels import link_stress_by_group_into
-from ..core.timestep import (add_tension_stiffness,
+from ..core.timestep import (add_generalised_force, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)
@@ -561,24 +561,23 @@ class Simulation:
             if self._n_links:
                 other[:, 0] = link_stress
         else:
-            lagged = None
-            if self.sterics is not None and self.sterics.linearise == "predicted":
-                lagged = self.last_forces[:, 0].copy()
             self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
                              implicit, r_a, f_lin, contact, other)
-            if lagged is not None:
+            if self.sterics is not None and self.sterics.linearise == "predicted":
                 # corrector: the contacts again, found, evaluated and
                 # linearised at the predicted X^{n+1} (strain at the target
-                # time), the same step solved again from the predicted alpha,
-                # with the predictor's lagged tension in the tension stiffness
-                self.last_forces[:, 0] = lagged
+                # time), the same step solved again from the predicted alpha.
+                # Only the forces change, so the predictor's blocks (with its
+                # lagged tension) are kept and only their right-hand side
+                # is updated
                 g_t = self.flow.strain(t_t)
                 X_p = positions_from_state(self._tau_new, self._xmp_new, d.chi)
                 tau_p, xmp_p = self._tau_new.copy(), self._xmp_new.copy()
+                forces_p = forces
                 forces, contact = self._steric_forces(X_p, tau_b, xmp_b, tau_p, xmp_p, g_t, g_t,
                                                       forces_ns, other)
                 self._split_step(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra,
-                                 t0, implicit, r_a, f_lin, contact, other)
+                                 t0, implicit, r_a, f_lin, contact, other, blocks_for=forces_p)
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         check_divergence(self, self._tau_new, self._xmp_new, t0, g0, self.flow.strain(t1),
@@ -625,22 +624,30 @@ class Simulation:
         return forces, linearise_contacts(con, d, X_a, X_b, self.box, g_a, g_t, forces)
 
     def _split_step(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0,
-                    implicit, r_a, f_lin, contact, other):
+                    implicit, r_a, f_lin, contact, other, blocks_for=None):
         """The step as three kernels, with the coupled solve of implicit links and
         steric contacts (or independent per-fibre solves) between assembly and
-        update.  ``contact``: the implicit steric contacts of `_steric_forces`."""
+        update.  ``contact``: the implicit steric contacts of `_steric_forces`.
+        ``blocks_for``: the forces of a solve of this same step just made
+        (the predictor); its blocks, mobility factors and frames are then
+        kept, and only the right-hand side moves by ``K^T (forces -
+        blocks_for)`` (the forces enter nothing else of the assembly)."""
         d = self.disc
         lt = self.link_terms
-        assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces, u_extra,
-                           h, rate, self.mobility.finite_part, self._inv8pimu,
-                           d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
-                           d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
-                           self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
-                           self._A, self._rhs, self._LG, self._V, self._status, self._n_clamped)
-        check_status(self._status, self.step_count, t0)
-        if self.implicit_tension:
-            add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0], tau_a,
-                                  tau_b, d.chi, theta * h, self._tension)
+        if blocks_for is None:
+            assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces,
+                               u_extra, h, rate, self.mobility.finite_part, self._inv8pimu,
+                               d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
+                               d.tangent_to_position, d.tangent_to_up, d.E_up, self._G_scalar,
+                               self._coef_aniso, d.D, d.finite_part_Q, d.s_position,
+                               self._A, self._rhs, self._LG, self._V, self._status,
+                               self._n_clamped)
+            check_status(self._status, self.step_count, t0)
+            if self.implicit_tension:
+                add_tension_stiffness(self._A, self._rhs, self._V, self.last_forces[:, 0],
+                                      tau_a, tau_b, d.chi, theta * h, self._tension)
+        else:
+            add_generalised_force(forces - blocks_for, d.chi, self._V, self._status, self._rhs)
         if implicit or contact is not None:
             nl = self._n_links if implicit else 0
             if contact is None:
