@@ -51,7 +51,8 @@ def _shear(args) -> int:
         implicit_tension=not args.explicit_tension, solver_rtol=args.solver_rtol,
         fallback_dt=tuple(args.fallback_dt), hydrodynamics=args.hydrodynamics,
         hydro_tol=args.hydro_tol, hydro_rtol=args.hydro_rtol,
-        hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius)
+        hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
+        hydro_start=args.hydro_start)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -342,6 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--hydro-radius", type=float, default=None,
                    help="radius of the blobs of the inter-fibre sum, l (default: twice the "
                         "fibre radius)")
+    s.add_argument("--hydro-start", choices=["previous", "extrapolated"], default="previous",
+                   help="GMRES start of a step: the previous step's inter-fibre velocity, or "
+                        "its linear extrapolation from the last two (fewer iterations)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "
@@ -505,6 +509,7 @@ def _classify(exc: BaseException) -> tuple[int, str]:
 
 def main(argv=None) -> int:
     from .interrupts import Interrupted
+    from .provenance import code_version
 
     parser = build_parser()
     try:
@@ -513,6 +518,8 @@ def main(argv=None) -> int:
         return int(exc.code or 0)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    # the code this process runs, as it is now (cached for every output)
+    code_version()
     try:
         return args.func(args)
     except (Exception, KeyboardInterrupt, Interrupted) as exc:

@@ -29,11 +29,15 @@ def dependency_versions() -> str:
     return ", ".join(out)
 
 
+@functools.lru_cache(maxsize=1)
 def git_revision() -> str:
     """Git revision of the fibrenet source tree ('unknown' outside a checkout).
 
     A '+dirty' suffix marks uncommitted changes, so a number produced from
     modified code is never mistaken for one from the recorded revision.
+    Taken once per process, like `source_hash`: `fibrenet.cli.main` takes
+    both at its start, so an output written hours later records the code the
+    run started with, not the checkout as it is when the file is written.
     """
     here = Path(__file__).resolve().parent
     try:

@@ -164,24 +164,29 @@ def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
     assert low(_dense_system(A, A, 90.0)) > 0.5
 
 
-def test_a_resumed_coupled_run_continues_bit_for_bit():
-    """get_state carries the GMRES start (the last u_I), so a simulation
-    restored from it takes the next coupled steps exactly as the original."""
+def _sheared_network(start="previous", rtol=1e-3, tol=1e-4):
     from fibrenet.networks.random import random_network
 
     net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
+    return fibrenet.Simulation(
+        net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
+        crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
+        flow=fibrenet.OscillatoryShear(1.0),
+        hydrodynamics=Hydrodynamics(tol=tol, rtol=rtol, start=start))
 
-    def make():
-        return fibrenet.Simulation(
-            net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
-            crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
-            flow=fibrenet.OscillatoryShear(1.0), hydrodynamics=Hydrodynamics(tol=1e-4, rtol=1e-3))
 
+@pytest.mark.parametrize("start", ["previous", "extrapolated"])
+def test_a_resumed_coupled_run_continues_bit_for_bit(start):
+    """get_state carries the GMRES start (the last u_I, and the one before for
+    the extrapolated start), so a simulation restored from it takes the next
+    coupled steps exactly as the original."""
+    make = lambda: _sheared_network(start)
     a = make()
     for _ in range(3):
         a.step()
     state = a.get_state()
     assert np.array_equal(state["hydro_u"], a.hydrodynamics.last_induced)
+    assert ("hydro_u_prev" in state) == (start == "extrapolated")
     b = make()
     b.set_state(state)
     its = a.hydrodynamics.gmres_iterations
@@ -193,7 +198,8 @@ def test_a_resumed_coupled_run_continues_bit_for_bit():
 
 def test_options_and_setup_are_checked():
     for bad in (dict(tol=0.0), dict(tol=0.5), dict(rtol=0.0), dict(rtol=1.0),
-                dict(max_iter=0), dict(max_iter=2.5), dict(radius=0.0), dict(radius=-1.0)):
+                dict(max_iter=0), dict(max_iter=2.5), dict(radius=0.0), dict(radius=-1.0),
+                dict(start="linear")):
         with pytest.raises(ValueError, match="hydrodynamics"):
             Hydrodynamics(**bad)
     X = fibrenet.straight_fibres(np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0, 0]]), 4)
@@ -233,3 +239,32 @@ def test_sheared_network_step_does_not_depend_on_the_thread_count():
         numba.set_num_threads(n0)
     assert out[0][2] == out[1][2] > 0
     assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+
+
+def test_extrapolated_start_solves_the_same_steps_in_fewer_iterations():
+    """The start 2 u_I^n - u_I^(n-1) changes only where GMRES begins.  At a
+    tight rtol (1e-9, Ewald 1e-10) both starts give the same positions after
+    six steps within rtol x cond(I - J) x steps (cond about 10 here, so 1e-6
+    of the motion is a wide bound).  Since u_I varies smoothly in time, the
+    extrapolated start is O(dt^2) from the answer instead of O(dt): at rtol
+    1e-3, steps 3-14 took 18 GMRES iterations against 29 from the previous
+    velocity (asserted: at most 0.8 times)."""
+    moved = {}
+    for start in ("previous", "extrapolated"):
+        sim = _sheared_network(start, rtol=1e-9, tol=1e-10)
+        X0 = sim.positions
+        for _ in range(6):
+            sim.step()
+        moved[start] = (sim.positions, np.abs(sim.positions - X0).max())
+    (Xp, move), (Xe, _) = moved["previous"], moved["extrapolated"]
+    assert np.abs(Xe - Xp).max() <= 1e-6 * move
+    its = {}
+    for start in ("previous", "extrapolated"):
+        sim = _sheared_network(start, rtol=1e-3, tol=1e-4)
+        for _ in range(2):
+            sim.step()
+        i0 = sim.hydrodynamics.gmres_iterations
+        for _ in range(12):
+            sim.step()
+        its[start] = sim.hydrodynamics.gmres_iterations - i0
+    assert its["extrapolated"] <= 0.8 * its["previous"]

@@ -215,6 +215,7 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--hydrodynamics", "--hydro-tol", "0.5"], "hydro_tol"),
     (["--amplitude", "0.1", "--hydro-rtol", "1"], "hydro_rtol"),
     (["--amplitude", "0.1", "--hydro-radius", "-1"], "hydro_radius"),
+    (["--amplitude", "0.1", "--hydro-start", "linear"], "hydro-start"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
@@ -388,8 +389,10 @@ def test_late_options_at_their_default_keep_the_run_identity():
     import json
     from dataclasses import asdict, replace
     cfg = ShearConfig(bending_stiffness=[6.557], amplitude=0.05, sterics=True)
-    old = {k: v for k, v in asdict(cfg).items() if k not in ("steric_linearise", "relax_dt")}
+    old = {k: v for k, v in asdict(cfg).items()
+           if k not in ("steric_linearise", "relax_dt", "hydro_start")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(cfg, steric_linearise="predicted").digest("abc") != cfg.digest("abc")
     assert replace(cfg, relax_dt=5e-4).digest("abc") != cfg.digest("abc")
+    assert replace(cfg, hydro_start="extrapolated").digest("abc") != cfg.digest("abc")

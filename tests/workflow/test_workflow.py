@@ -99,11 +99,12 @@ def test_nosterics_layer_plans_the_matrix_without_sterics(workdir):
                for line in generate)
 
 
-def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir):
+def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir, tmp_path):
     """config/hydrodynamics.yaml: one network, the 5 variants at both
     amplitudes in flow x (10 runs of 6 cycles), each with the inter-fibre
     hydrodynamics at Ewald tol 1e-3 and GMRES rtol 1e-2, into its own folder;
-    the matrix's runs keep their command (no hydrodynamics options)."""
+    the matrix's runs keep their command (no hydrodynamics options).  The
+    GMRES start is passed only when it is not the default."""
     res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
                     "--configfile", "config/hydrodynamics.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
@@ -115,6 +116,14 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir)
     # on the network of the matrix without sterics, as that matrix's runs
     assert all("--no-sterics " in line and "--fallback-dt" not in line for line in shear)
     assert "--binding-site-width 0.0625 --window-rule two_ell --dt 2.5e-05 " in res.stdout
+    assert "--hydro-start" not in res.stdout
+    layer = tmp_path / "start.yaml"
+    layer.write_text("shear: {hydro_start: extrapolated}\n")
+    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
+                    "--configfile", "config/hydrodynamics.yaml", str(layer))
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 10 and all("--hydro-start extrapolated" in line for line in shear)
     matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
     assert matrix.returncode == 0, matrix.stderr + matrix.stdout
     assert "--hydro" not in matrix.stdout

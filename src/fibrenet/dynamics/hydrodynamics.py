@@ -66,6 +66,13 @@ class Hydrodynamics:
         ``|T(u)|``; in (0, 1).
     max_iter : int
         GMRES iterations per step; more stops the run with an error.
+    start : {"previous", "extrapolated"}
+        The GMRES start of a step: the previous step's coupled velocity u_I^n,
+        or its linear extrapolation ``2 u_I^n - u_I^(n-1)`` (u_I^n while
+        there is no earlier solved velocity: the first two steps, or after
+        a restore from a state without one).  The start changes where GMRES
+        begins, not what it solves; a step whose start already meets
+        ``rtol`` costs one local step and one Ewald sum.
     radius : float, optional
         Radius of the RPY blobs of the inter-fibre sum; default twice the
         fibre radius (docs/decisions.md D31).  With blobs of the fibre
@@ -80,6 +87,7 @@ class Hydrodynamics:
     rtol: float = 1e-3
     max_iter: int = 40
     radius: float | None = None
+    start: str = "previous"
 
     def __post_init__(self):
         if not (isinstance(self.tol, (int, float)) and 1e-12 <= self.tol <= 1e-1):
@@ -90,6 +98,9 @@ class Hydrodynamics:
                 or self.max_iter < 1):
             raise ValueError(f"hydrodynamics.max_iter must be an integer >= 1, "
                              f"got {self.max_iter!r}")
+        if self.start not in ("previous", "extrapolated"):
+            raise ValueError(f"hydrodynamics.start must be 'previous' or 'extrapolated', "
+                             f"got {self.start!r}")
         if self.radius is not None and not (isinstance(self.radius, (int, float))
                                             and math.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"hydrodynamics.radius must be positive, got {self.radius!r}")
@@ -147,6 +158,8 @@ class HydrodynamicStep:
         n_up = E.shape[0]
         self._groups = np.repeat(np.arange(sim.n_fibres, dtype=np.int64), n_up)
         self._u = np.zeros((sim.n_fibres, E.shape[1], 3))
+        # the coupled velocity of the step before (for the extrapolated start)
+        self._u_prev = None
         self.gmres_iterations = 0
         self.local_steps = 0
         self.steps = 0
@@ -162,7 +175,10 @@ class HydrodynamicStep:
     def get_state(self) -> dict:
         """The GMRES start of the next step (the last coupled u_I), for
         `Simulation.get_state`: a resumed run starts from the same vector."""
-        return {"hydro_u": self._u.copy()}
+        state = {"hydro_u": self._u.copy()}
+        if self.options.start == "extrapolated" and self._u_prev is not None:
+            state["hydro_u_prev"] = self._u_prev.copy()
+        return state
 
     def set_state(self, state) -> None:
         """Restore `get_state`'s entry (absent: start from u_I = 0)."""
@@ -174,6 +190,10 @@ class HydrodynamicStep:
             self._u = u.copy()
         else:
             self._u = np.zeros_like(self._u)
+        self._u_prev = None
+        if self.options.start == "extrapolated" and "hydro_u_prev" in state:
+            self._u_prev = np.asarray(state["hydro_u_prev"], dtype=float).reshape(
+                self._u.shape).copy()
         self.last_induced = self._u
 
     @property
@@ -223,7 +243,10 @@ class HydrodynamicStep:
             local_step(u)
             return self.induced_velocity(X_a, self._total_force(), g_a).ravel()
 
-        x0 = self._u.ravel().copy()
+        if self.options.start == "extrapolated" and self._u_prev is not None:
+            x0 = (2.0 * self._u - self._u_prev).ravel()
+        else:
+            x0 = self._u.ravel().copy()
         Tx0 = T(x0)
         r0 = Tx0 - x0
         scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
@@ -291,6 +314,9 @@ class HydrodynamicStep:
 
     def _finish(self, u):
         """The last local step was taken with ``u``: it is the step."""
+        # the start of the first step (u_I = 0, not a solution) is no history
+        self._u_prev = (self._u if self.options.start == "extrapolated" and np.any(self._u)
+                        else None)
         self._u = u.copy()
         self.last_induced = self._u
         self.steps += 1

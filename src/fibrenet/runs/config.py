@@ -16,7 +16,7 @@ __all__ = ["ShearConfig"]
 
 #: options added after runs existed, with the default that leaves a run's
 #: digest unchanged
-_LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None}
+_LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous"}
 
 
 @dataclass
@@ -89,9 +89,10 @@ class ShearConfig:
         sheared Ewald sum over the other fibres and the images, coupled by
         GMRES) in every step, the zero-strain relaxation included; off: each
         fibre's own slender-body mobility only, as the paper.
-        ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter`` and
-        ``hydro_radius`` are its ``tol``, ``rtol``, ``max_iter`` and
-        ``radius`` (None: twice the fibre radius).
+        ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter``, ``hydro_radius``
+        and ``hydro_start`` are its ``tol``, ``rtol``, ``max_iter``,
+        ``radius`` (None: twice the fibre radius) and ``start`` (the GMRES
+        start of a step: "previous" or "extrapolated").
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -124,6 +125,7 @@ class ShearConfig:
     hydro_rtol: float = Hydrodynamics.rtol
     hydro_max_iter: int = Hydrodynamics.max_iter
     hydro_radius: float | None = None
+    hydro_start: str = Hydrodynamics.start
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -190,7 +192,7 @@ class ShearConfig:
         (the ``hydro_*`` values are checked either way)."""
         try:
             options = Hydrodynamics(self.hydro_tol, self.hydro_rtol, self.hydro_max_iter,
-                                    self.hydro_radius)
+                                    self.hydro_radius, self.hydro_start)
         except ValueError as exc:
             raise ValueError(str(exc).replace("hydrodynamics.", "hydro_")) from None
         return options if self.hydrodynamics else None
