@@ -434,3 +434,42 @@ def linearise_contacts(con, nodes, chi, X_a, X_b, box, g_a, g_t):
         forces[j] -= np.outer(rows[l, 1], f)
     return {"rows": rows, "row_chi": rows @ chi, "hess": np.array(hess), "f": np.array(f_off),
             "r": np.array(r), "forces": forces}
+
+
+# ---------------------------------------------------------------------------
+# steric contact records (fibrenet.core.sterics.contacts.merge_contact_records)
+# ---------------------------------------------------------------------------
+def merge_contact_records(rec_int, rec_real, n_rec, bin_size):
+    """The contact records merged with numpy: one orientation per fibre pair,
+    lexsort on (P, Q, image, bins), reduceat sums; returns the fields of
+    `StericContacts` as a tuple."""
+    ri = rec_int[:n_rec].copy()
+    rr = rec_real[:n_rec].copy()
+    # one orientation per fibre pair (first fibre the lower index), so that the
+    # records of a contact merge whatever order the search met them in:
+    # swapping the sides negates the image, the offset and the force
+    flip = ri[:, 0] > ri[:, 1]
+    ri[flip] = ri[flip][:, [1, 0, 2, 3, 4, 6, 5]]
+    ri[flip, 2:5] *= -1
+    rr[flip] = rr[flip][:, [0, 1, 2, 3, 4, 5, 6, 8, 7, 9, 10, 11, 12, 13, 14]]
+    rr[flip, 9:15] *= -1
+    key = np.column_stack([ri[:, :5], ri[:, 5] // bin_size, ri[:, 6] // bin_size])
+    order = np.lexsort(key.T[::-1])
+    key = key[order]
+    rr = rr[order]
+    new = np.ones(n_rec, dtype=bool)
+    new[1:] = np.any(key[1:] != key[:-1], axis=1)
+    first = np.flatnonzero(new)
+    cols = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14]
+    sums = np.add.reduceat(rr[:, cols], first, axis=0) if n_rec else np.zeros((0, 12))
+    nc = len(first)
+    hess = np.empty((nc, 3, 3))
+    hess[:, 0, 0] = sums[:, 0]
+    hess[:, 0, 1] = hess[:, 1, 0] = sums[:, 1]
+    hess[:, 0, 2] = hess[:, 2, 0] = sums[:, 2]
+    hess[:, 1, 1] = sums[:, 3]
+    hess[:, 1, 2] = hess[:, 2, 1] = sums[:, 4]
+    hess[:, 2, 2] = sums[:, 5]
+    s_c = np.column_stack([sums[:, 7] / sums[:, 6], sums[:, 8] / sums[:, 6]])
+    return (key[first, :2], s_c, hess, rr[first, 9:12], key[first, 3], sums[:, 9:12])
+
