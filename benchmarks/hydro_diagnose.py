@@ -8,10 +8,11 @@ the checkpoint.  Printed: the inter-fibre velocity u_I of the last step
 alone; then ``--steps`` coupled steps from u_I = 0 with, per step, the
 GMRES iterations, the largest |u_I| and the smallest real part of the Ritz
 values of I - J (the Arnoldi Hessenberg matrix of the solve: a negative
-value means the combined mobility is not positive definite).
+value means the combined mobility is not positive definite), with blobs of
+``--radius``.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_diagnose.py NETWORK.nc RUN.nc.ckpt.npz \\
-        --ei 1.311 --amplitude 1 [--steps 3]
+        --ei 1.311 --amplitude 1 [--steps 3] [--radius 0.024]
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-2)
     ap.add_argument("--steps", type=int, default=3)
+    ap.add_argument("--radius", type=float, default=None,
+                    help="blob radius of the coupled steps (default: Hydrodynamics' 2a)")
     args = ap.parse_args()
     net = Network.load(args.network)
     with np.load(args.checkpoint) as d:
@@ -71,7 +74,7 @@ def main():
         print("the next step with the local model alone: taken")
     except FibreBlowUp as exc:
         print(f"the next step with the local model alone: {exc}")
-    hyd = Hydrodynamics(args.tol, args.rtol, 100)
+    hyd = Hydrodynamics(args.tol, args.rtol, 100, radius=args.radius)
     sim = build(net, args.amplitude, ei=args.ei, hydrodynamics=hyd)
     state = dict(state, hydro_u=np.zeros_like(state.get("hydro_u", sim.hydrodynamics.last_induced)))
     sim.set_state(state)
