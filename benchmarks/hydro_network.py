@@ -5,15 +5,15 @@ The network is sheared with the local model at the workflow's settings
 (BDF2, dt = 2e-3, implicit links, K_c = 800, finite part, flow along
 ``--direction``, EI of ``--ei``: one value, or one per subnetwork label)
 for ``--local-cycles`` cycles; from that state, one more cycle is run
-twice: with the local model, and with the coupled inter-fibre
-hydrodynamics (`Hydrodynamics(tol, rtol, radius)`).  The table gives G'_1 =
+with the local model, and once per ``--start`` with the coupled
+inter-fibre hydrodynamics (`Hydrodynamics(tol, rtol, radius, start)`).  The table gives G'_1 =
 b_1, G''_1 = a_1 of sigma_fg / gamma_0 (flow, gradient) and I3/I1 of the
 last local cycle before the split and of both continuations, and the GMRES
 iterations per step.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_network.py NETWORK.nc --amplitude A \\
         [--ei 6.557 [1.311]] [--direction x] [--local-cycles 2] [--tol 1e-3] \\
-        [--rtol 1e-2] [--radius 0.016]
+        [--rtol 1e-2] [--radius 0.016] [--start previous extrapolated]
 """
 
 from __future__ import annotations
@@ -46,6 +46,9 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-2)
     ap.add_argument("--radius", type=float, default=0.016)
+    ap.add_argument("--start", nargs="+", default=["previous"],
+                    choices=["previous", "extrapolated"],
+                    help="GMRES start(s) of the coupled cycle (one cycle each)")
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="# %(message)s")
     net = Network.load(args.network)
@@ -59,14 +62,17 @@ def main():
     ds = local.advance(t_end)
     rows.append(("local, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
                  f"{time.perf_counter() - t0:.0f}", "-"))
-    hyd = Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=100, radius=args.radius)
-    coupled = build(net, amp, ei=args.ei, hydrodynamics=hyd, direction=args.direction)
-    coupled.set_state(state)
-    t0 = time.perf_counter()
-    ds = coupled.advance(t_end, progress_every=120.0)
-    hs = coupled.hydrodynamics
-    rows.append(("inter-fibre HI, cycle %d" % (args.local_cycles + 1), *moduli(ds, amp),
-                 f"{time.perf_counter() - t0:.0f}", f"{hs.gmres_iterations / hs.steps:.1f}"))
+    for start in args.start:
+        hyd = Hydrodynamics(tol=args.tol, rtol=args.rtol, max_iter=100, radius=args.radius,
+                            start=start)
+        coupled = build(net, amp, ei=args.ei, hydrodynamics=hyd, direction=args.direction)
+        coupled.set_state(state)
+        t0 = time.perf_counter()
+        ds = coupled.advance(t_end, progress_every=120.0)
+        hs = coupled.hydrodynamics
+        rows.append((f"inter-fibre HI ({start} start), cycle {args.local_cycles + 1}",
+                     *moduli(ds, amp), f"{time.perf_counter() - t0:.0f}",
+                     f"{hs.gmres_iterations / hs.steps:.2f}"))
     print(f"# {args.network}: {net.n_fibres} fibres, {len(net.link_fibres)} links, gamma_0 = "
           f"{amp}, flow {args.direction}, EI {args.ei}, Ewald tol {args.tol}, GMRES rtol "
           f"{args.rtol}, blob radius {args.radius}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
