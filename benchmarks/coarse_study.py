@@ -4,9 +4,10 @@ On a network file (the generated seed-1 network of the workflow), with the
 workflow's shear settings (BDF2, dt = 2e-3, implicit links K_c = 800,
 implicit steric contacts), first relax ``--relax-steps`` at zero strain with
 eps0 = ``--relax-eps0``, then start one simulation per preconditioner
-(``--variants``, name:coarse_modes[:coarse_refresh[:linearise]], linearise
-the contacts' linearisation point of `fibrenet.Sterics`, "current" unless
-given) from the relaxed positions and shear them
+(``--variants``, name:coarse_modes[:coarse_refresh[:linearise[:eps0]]],
+linearise the contacts' linearisation point of `fibrenet.Sterics`,
+"current" unless given, eps0 the steric strength of that variant, 0 for
+none, ``--eps0`` unless given) from the relaxed positions and shear them
 at ``--amplitude`` with eps0 = ``--eps0``.  The simulations advance in
 interleaved blocks of ``--block`` steps (so the machine's load drifts hit
 all alike); after ``--warmup`` steps, ``--steps`` steps are counted.
@@ -67,7 +68,8 @@ def main():
     sims = []
     for v in args.variants:
         name, modes, *refresh = v.split(":")
-        sims.append(make(fibrenet.OscillatoryShear(args.amplitude), X, args.eps0, name,
+        eps0 = float(refresh[2]) if len(refresh) > 2 else args.eps0
+        sims.append(make(fibrenet.OscillatoryShear(args.amplitude), X, eps0, name,
                          int(modes), int(refresh[0]) if refresh else 0,
                          refresh[1] if len(refresh) > 1 else "current"))
     for s in sims:
@@ -88,15 +90,16 @@ def main():
     print(f"# {args.network}: gamma_0 {args.amplitude}, eps0 {args.eps0}, dt {args.dt}, "
           f"rtol {sims[0].solver_rtol:.1e}, {args.steps} steps after {args.warmup}, "
           f"blocks of {args.block}")
-    print("| preconditioner | linearise | coarse modes | refresh above its | factorisations / step "
+    print("| preconditioner | linearise | eps0 | coarse modes | refresh above its | factorisations / step "
           "| coupled solves / step | PCG its / step | ms / step (median) "
           "| ratio to first (median of blocks) | contacts / step | sigma_xy at end |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for i, (v, s) in enumerate(zip(args.variants, sims)):
         name, modes, *refresh = v.split(":")
         two = name != "block_jacobi"
         lin = refresh[1] if len(refresh) > 1 else "current"
-        print(f"| {name} | {lin} | {modes if two else '-'} | {(refresh[0] if refresh else 0) if two else '-'} | "
+        eps0 = float(refresh[2]) if len(refresh) > 2 else args.eps0
+        print(f"| {name} | {lin} | {eps0:g} | {modes if two else '-'} | {(refresh[0] if refresh else 0) if two else '-'} | "
               f"{s.coarse_factorisations / args.steps:.2f} | "
               f"{s.solver_solves / args.steps:.0f} | "
               f"{s.solver_iterations / args.steps:.2f} | {np.median(times[i]) * 1e3:.1f} | "
