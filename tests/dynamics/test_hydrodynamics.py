@@ -164,14 +164,14 @@ def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
     assert low(_dense_system(A, A, 90.0)) > 0.5
 
 
-def _sheared_network(start="previous", rtol=1e-3, tol=1e-4):
+def _sheared_network(start="previous", rtol=1e-3, tol=1e-4, solver_rtol=None):
     from fibrenet.networks.random import random_network
 
     net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
     return fibrenet.Simulation(
         net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
         crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
-        flow=fibrenet.OscillatoryShear(1.0),
+        flow=fibrenet.OscillatoryShear(1.0), solver_rtol=solver_rtol,
         hydrodynamics=Hydrodynamics(tol=tol, rtol=rtol, start=start))
 
 
@@ -243,21 +243,21 @@ def test_sheared_network_step_does_not_depend_on_the_thread_count():
 
 def test_extrapolated_start_solves_the_same_steps_in_fewer_iterations():
     """The start 2 u_I^n - u_I^(n-1) changes only where GMRES begins.  At a
-    tight rtol (1e-9, Ewald 1e-10) both starts give the same positions after
-    six steps within rtol x cond(I - J) x steps (cond about 10 here, so 1e-6
-    of the motion is a wide bound).  Since u_I varies smoothly in time, the
+    tight rtol (GMRES 1e-9, Ewald 1e-10, the local steps' PCG 1e-12) both
+    starts give the same positions after six steps within rtol x cond(I - J)
+    x steps, cond about 10 here: 1e-7 of the motion (measured 1e-11).  Since u_I varies smoothly in time, the
     extrapolated start is O(dt^2) from the answer instead of O(dt): at rtol
     1e-3, steps 3-14 took 18 GMRES iterations against 29 from the previous
     velocity (asserted: at most 0.8 times)."""
     moved = {}
     for start in ("previous", "extrapolated"):
-        sim = _sheared_network(start, rtol=1e-9, tol=1e-10)
+        sim = _sheared_network(start, rtol=1e-9, tol=1e-10, solver_rtol=1e-12)
         X0 = sim.positions
         for _ in range(6):
             sim.step()
         moved[start] = (sim.positions, np.abs(sim.positions - X0).max())
     (Xp, move), (Xe, _) = moved["previous"], moved["extrapolated"]
-    assert np.abs(Xe - Xp).max() <= 1e-6 * move
+    assert np.abs(Xe - Xp).max() <= 1e-7 * move
     its = {}
     for start in ("previous", "extrapolated"):
         sim = _sheared_network(start, rtol=1e-3, tol=1e-4)
