@@ -73,7 +73,7 @@ def main():
                 if isinstance(r, str):
                     print(f"| {amp} | {v} | {kind} | {r} | | | | | | |")
                     continue
-                its = "-" if r["gmres"] is None else f"{float(r['gmres']):.2f}"
+                its = "-" if not r["gmres"] else f"{float(r['gmres']):.2f}"
                 wall = "-" if r["wall"] is None else f"{float(r['wall']):.0f}"
                 print(f"| {amp} | {v} | {kind} | {r['G1']:.1f} | {r['G2']:.2f} | "
                       f"{r['G2'] / r['G1']:.3f} | {r['I31']:.4f} | {its} | "
