@@ -23,17 +23,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from fibrenet.analysis.rheology import fourier_coefficients, laos_metrics
+from cycle_drift import per_cycle_storage
+from steric_dt_study import moduli
 
 VARIANTS = ("single_lp10", "single_lp5", "single_lp2", "double_10_2", "double_10_5")
-
-
-def per_cycle(t, s, amplitude):
-    out = []
-    for c in range(int(round(t[-1]))):
-        m = (t > c) & (t <= c + 1 + 1e-9)
-        out.append(fourier_coefficients(t[m], s[m], amplitude, 1.0, 1, n_modes=3).b[1])
-    return out
 
 
 def read(root, variant, amplitude, direction, seed, n_cycles):
@@ -43,12 +36,9 @@ def read(root, variant, amplitude, direction, seed, n_cycles):
         return "no output (a checkpoint: running or stopped)" if ckpt.exists() else "not run"
     with xr.open_dataset(path) as ds:
         ds = ds.load()
-    t, s = ds.time.values, ds.shear_stress.values
-    fc = fourier_coefficients(t, s, amplitude, 1.0, n_cycles, n_modes=5)
-    i31 = float(laos_metrics(t, s, amplitude, 1.0, n_cycles).I3_I1)
-    return {"G1": fc.b[1], "G2": fc.a[1], "I31": i31,
-            "gmres": ds.attrs.get("mean_gmres_iterations"),
-            "wall": ds.attrs.get("wall_seconds"), "cycles": per_cycle(t, s, amplitude)}
+    g1, g2, i31 = moduli(ds, amplitude, n_cycles)
+    return {"G1": g1, "G2": g2, "I31": i31, "gmres": ds.attrs.get("mean_gmres_iterations"),
+            "wall": ds.attrs.get("wall_seconds"), "cycles": per_cycle_storage(path)[1]}
 
 
 def main():

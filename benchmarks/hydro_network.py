@@ -8,7 +8,7 @@ for ``--local-cycles`` cycles; from that state, one more cycle is run
 with the local model, and once per ``--start`` with the coupled
 inter-fibre hydrodynamics (`Hydrodynamics(tol, rtol, radius, start)`).  The table gives G'_1 =
 b_1, G''_1 = a_1 of sigma_fg / gamma_0 (flow, gradient) and I3/I1 of the
-last local cycle before the split and of both continuations, and the GMRES
+last local cycle before the split and of each continuation, and the GMRES
 iterations per step.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_network.py NETWORK.nc --amplitude A \\

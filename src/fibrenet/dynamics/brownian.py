@@ -68,7 +68,8 @@ from ..core.jit import FASTMATH
 from ..core.dense import backward_vec, cholesky_inplace, cholesky_solve_vec
 from ..core.mobility import straight_rod_mobility
 from ..core.timestep import (STATUS_OK, STATUS_SOLVE_FAILED, add_generalised_force,
-                            assemble_fibres, fill_frame, positions_from_state, rotate_tangent, solve_fibre_blocks)
+                            assemble_fibres, fill_frame, positions_from_state, rotate_tangent,
+                            solve_fibre_blocks)
 from .simulation import FibreBlowUp, Mobility, Simulation
 
 #: mobility of the Brownian step (see the module docstring)

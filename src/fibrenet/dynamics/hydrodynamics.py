@@ -27,7 +27,8 @@ linear system
 
     (I - J) u = ...,     J v = T(u_0 + v) - T(u_0),
 
-which GMRES solves from the previous step's velocity ``u_0`` (each
+which GMRES solves from a start ``u_0`` (`Hydrodynamics.start`: the
+previous step's velocity, or its extrapolation from the last two; each
 iteration: one local step from the same state, the local step's own PCG
 preconditioned by the per-fibre blocks, and one Ewald sum).  The step is
 then taken with the converged velocity.  Links, contacts and bending stay
