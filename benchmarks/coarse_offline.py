@@ -80,9 +80,9 @@ def capture(args):
     finally:
         coupled_solve.pcg = pcg
         del sim.solver.solve
-    keys = ("A", "fib", "hess", "J", "es", "ends", "rhs", "dt", "P")
-    d = dict(zip(keys, cap["args"][:9]))
-    d.update(x=cap["args"][12], rtol=cap["args"][13], V=cap["V"],
+    keys = ("A", "fib", "rank", "hess", "J", "es", "ends", "rhs", "dt", "P")
+    d = dict(zip(keys, cap["args"][:10]))
+    d.update(x=cap["args"][13], rtol=cap["args"][14], V=cap["V"],
              contacts=sim.last_contact_count)
     return d
 
@@ -96,18 +96,18 @@ def main():
     p.add_argument("--steps", type=int, default=30)
     args = p.parse_args()
     d = capture(args)
-    A, fib, hess, J, es, ends, rhs, dt, P = (d[k] for k in ("A", "fib", "hess", "J", "es",
-                                                           "ends", "rhs", "dt", "P"))
+    A, fib, rank, hess, J, es, ends, rhs, dt, P = (
+        d[k] for k in ("A", "fib", "rank", "hess", "J", "es", "ends", "rhs", "dt", "P"))
     nf, na = rhs.shape
     print(f"# {args.network}: step {args.steps + 1} of the gamma_0 = {args.amplitude} shear, "
           f"{d['contacts']} contacts, {len(fib)} links + contacts, rtol {d['rtol']:.1e}")
     g = np.empty((len(fib), 3))
     y = np.empty((nf, na))
-    print(f"operator product K x: {best_ms(lambda: coupled_matvec(A, fib, hess, J, d['x'], dt, es, ends, g, y), 20):.2f} ms")
+    print(f"operator product K x: {best_ms(lambda: coupled_matvec(A, fib, rank, hess, J, d['x'], dt, es, ends, g, y), 20):.2f} ms")
 
     def K(x):
         out = np.empty((nf, na))
-        coupled_matvec(A, fib, hess, J, x.reshape(nf, na), dt, es, ends, g, out)
+        coupled_matvec(A, fib, rank, hess, J, x.reshape(nf, na), dt, es, ends, g, out)
         return out.ravel()
 
     def B(r):
@@ -174,8 +174,8 @@ def main():
             its = {}
             for name, mode in PRECONDITIONER_MODES.items():
                 x = d["x"].copy() if start != "zero" else np.zeros((nf, na))
-                its[name] = pcg(A, fib, hess, J, es, ends, rhs, dt, P, Z, fac.arrays, mode, x,
-                                d["rtol"], 1000)[0]
+                its[name] = pcg(A, fib, rank, hess, J, es, ends, rhs, dt, P, Z, fac.arrays, mode,
+                                x, d["rtol"], 1000)[0]
             print(f"PCG its from {start}: {its}")
         # aggregated coarse spaces
         Zd = sp.block_diag([Z[f] for f in range(nf)]).tocsr()

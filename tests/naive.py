@@ -473,3 +473,23 @@ def merge_contact_records(rec_int, rec_real, n_rec, bin_size):
     s_c = np.column_stack([sums[:, 7] / sums[:, 6], sums[:, 8] / sums[:, 6]])
     return (key[first, :2], s_c, hess, rr[first, 9:12], key[first, 3], sums[:, 9:12])
 
+
+
+# ---------------------------------------------------------------------------
+# the coupled operator of implicit links and contacts (fibrenet.core.coupled)
+# ---------------------------------------------------------------------------
+
+def coupled_operator(A, fibres, hess, J, dt):
+    """Dense ``K = blockdiag(A_f) + dt sum_l B_l^T h_l B_l``, with
+    ``B_l x = J_l0 x_i - J_l1 x_j`` for every pair l (full 3 x n_alpha point
+    Jacobians ``J[l, e]`` and 3 x 3 blocks ``hess[l]``)."""
+    nf, na, _ = A.shape
+    K = np.zeros((nf * na, nf * na))
+    for f in range(nf):
+        K[f * na:(f + 1) * na, f * na:(f + 1) * na] = A[f]
+    for l, (i, j) in enumerate(fibres):
+        B = np.zeros((3, nf * na))
+        B[:, i * na:(i + 1) * na] += J[l, 0]
+        B[:, j * na:(j + 1) * na] -= J[l, 1]
+        K += dt * B.T @ hess[l] @ B
+    return K

@@ -50,7 +50,7 @@ def system():
         coupled_solve.pcg = real
         del sim.solver.solve
     assert sim.last_contact_count > 5
-    Am, fib, hess, J, es, ends, rhs, dt = cap["args"][:8]
+    Am, fib, rank, hess, J, es, ends, rhs, dt = cap["args"][:9]
     nf, na = rhs.shape
     K = np.zeros((nf * na, nf * na))
     e = np.zeros((nf, na))
@@ -59,10 +59,10 @@ def system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        coupled_matvec(Am, fib, hess, J, e, dt, es, ends, g, y)
+        coupled_matvec(Am, fib, rank, hess, J, e, dt, es, ends, g, y)
         K[:, col] = y.ravel()
-    return dict(sim=sim, A=Am, fib=fib, hess=hess, J=J, es=es, ends=ends, rhs=rhs, dt=dt,
-                P=cap["args"][8], V=cap["V"], K=K)
+    return dict(sim=sim, A=Am, fib=fib, rank=rank, hess=hess, J=J, es=es, ends=ends, rhs=rhs,
+                dt=dt, P=cap["args"][9], V=cap["V"], K=K)
 
 
 def _dense_modes(Z):
@@ -149,8 +149,8 @@ def test_two_level_pcg_converges_to_the_dense_solution(system, mode, m):
                         system["dt"])
     x = np.zeros((nf, na))
     rtol = 1e-12
-    its, res = pcg(system["A"], system["fib"], system["hess"], system["J"], system["es"],
-                   system["ends"], system["rhs"], system["dt"], system["P"], Z,
+    its, res = pcg(system["A"], system["fib"], system["rank"], system["hess"], system["J"],
+                   system["es"], system["ends"], system["rhs"], system["dt"], system["P"], Z,
                    CoarseFactor.factorise(E).arrays, PRECONDITIONER_MODES[mode], x, rtol, 1000)
     assert its > 0 and res <= rtol
     exact = np.linalg.solve(system["K"], system["rhs"].ravel())
@@ -161,8 +161,8 @@ def test_two_level_pcg_converges_to_the_dense_solution(system, mode, m):
     test_two_level_pcg_converges_to_the_dense_solution.its[(mode, m)] = its
     if mode == "deflated" and m == 6:
         x0 = np.zeros((nf, na))
-        bj, _ = pcg(system["A"], system["fib"], system["hess"], system["J"], system["es"],
-                    system["ends"], system["rhs"], system["dt"], system["P"], Z,
+        bj, _ = pcg(system["A"], system["fib"], system["rank"], system["hess"], system["J"],
+                    system["es"], system["ends"], system["rhs"], system["dt"], system["P"], Z,
                     CoarseFactor.empty().arrays, 0, x0, rtol, 1000)
         assert 2 * its < bj
 

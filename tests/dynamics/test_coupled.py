@@ -56,7 +56,8 @@ def test_pcg_solves_the_coupled_system():
     for col in range(nf * na):
         e[:] = 0.0
         e.flat[col] = 1.0
-        coupled_matvec(system["A"], system["fibres"], system["hess"], system["J"], e,
+        coupled_matvec(system["A"], system["fibres"], system["rank"], system["hess"],
+                       system["J"], e,
                        system["coupling_dt"], system["end_start"], system["ends"],
                        np.empty((lk.fibres.shape[0], 3)), y)
         M[:, col] = y.ravel()

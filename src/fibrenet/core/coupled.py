@@ -81,9 +81,22 @@ def _add_site_force(Jle, g, scale, y):
         y[c] += Jle[0, c] * g0 + Jle[1, c] * g1 + Jle[2, c] * g2
 
 
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
+def _add_normal_force(Jle, g0, scale, y):
+    """y += scale * g0 * (row 0 of J_le): `_add_site_force` for a rank-1 pair."""
+    g0 = scale * g0
+    for c in range(y.shape[0]):
+        y[c] += Jle[0, c] * g0
+
+
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def _link_site_forces(link_fibres, hess, J, x, g):
-    """g_l = h_l (J_li x_i - J_lj x_j) for every link (parallel over links)."""
+def _link_site_forces(link_fibres, rank, hess, J, x, g):
+    """g_l = h_l (J_li x_i - J_lj x_j) for every pair (parallel over pairs).
+
+    Only the first ``rank[l]`` rows of ``J_le`` and of ``h_l`` are read (and
+    the first ``rank[l]`` entries of g_l written): a pair of rank 1 (a steric
+    contact, stored in the frame of its normal, `normal_jacobians`) costs a
+    third of a link's rows and a ninth of its Hessian block."""
     na = x.shape[1]
     for l in prange(link_fibres.shape[0]):
         # relative site velocity d = J_li x_i - J_lj x_j, in scalars (no
@@ -92,6 +105,12 @@ def _link_site_forces(link_fibres, hess, J, x, g):
         xj = x[link_fibres[l, 1]]
         Ji = J[l, 0]
         Jj = J[l, 1]
+        if rank[l] == 1:
+            d0 = 0.0
+            for c in range(na):
+                d0 += Ji[0, c] * xi[c] - Jj[0, c] * xj[c]
+            g[l, 0] = hess[l, 0, 0] * d0
+            continue
         d0 = 0.0
         d1 = 0.0
         d2 = 0.0
@@ -104,26 +123,35 @@ def _link_site_forces(link_fibres, hess, J, x, g):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, y):
+def coupled_matvec(A, link_fibres, rank, hess, J, x, dt, end_start, ends, g, y):
     """y = A x + dt sum_l B_l^T h_l B_l x.
 
-    The link forces g (nl, 3, scratch) first, parallel over links; then per
-    fibre (parallel) its block product plus ``+-dt J_le^T g_l`` over its link
-    ends in link order (`link_ends_by_fibre`): a fixed order of additions
-    for every fibre, whatever the thread count.
+    The pair forces g (nl, 3, scratch) first, parallel over pairs; then per
+    fibre (parallel) its block product plus ``+-dt J_le^T g_l`` over its pair
+    ends in pair order (`link_ends_by_fibre`): a fixed order of additions
+    for every fibre, whatever the thread count.  ``rank`` (nl,): 3 for a
+    link, 1 for a pair stored in its normal frame (`_link_site_forces`).
     """
-    _link_site_forces(link_fibres, hess, J, x, g)
+    _link_site_forces(link_fibres, rank, hess, J, x, g)
     nf, na = x.shape
     for f in prange(nf):
+        # accumulated in a local row (which cannot alias J: the loops
+        # vectorise), then stored
+        yl = np.empty(na)
         for c in range(na):
             acc = 0.0
             for c2 in range(na):
                 acc += A[f, c, c2] * x[f, c2]
-            y[f, c] = acc
+            yl[c] = acc
         for k in range(end_start[f], end_start[f + 1]):
             l = ends[k] // 2
             e = ends[k] % 2
-            _add_site_force(J[l, e], g[l], dt if e == 0 else -dt, y[f])
+            if rank[l] == 1:
+                _add_normal_force(J[l, e], g[l, 0], dt if e == 0 else -dt, yl)
+            else:
+                _add_site_force(J[l, e], g[l], dt if e == 0 else -dt, yl)
+        for c in range(na):
+            y[f, c] = yl[c]
 
 
 def link_ends_by_fibre(link_fibres, n_fibres):
@@ -138,15 +166,16 @@ def link_ends_by_fibre(link_fibres, n_fibres):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
-def build_preconditioner(A, hess, J, dt, end_start, ends, P):
+def build_preconditioner(A, rank, hess, J, dt, end_start, ends, P):
     """P_f = A_f + dt sum_{l at f} J^T h J, Cholesky-factorised in place.
 
     Parallel over fibres: fibre f adds the rank-3 updates ``J^T (dt h J)`` of
     its link ends (`link_ends_by_fibre`) in link order, so the result does
-    not depend on the thread count.  The update goes into the upper
-    triangle, whose rows are contiguous (the inner loop vectorises), then is
-    mirrored into the lower triangle the Cholesky reads.  ``J`` holds the
-    site Jacobians of `site_jacobians`.
+    not depend on the thread count; a pair of ``rank`` 1 adds the rank-1
+    update ``dt h_00 j j^T`` of its first row j.  The update goes into the
+    upper triangle, whose rows are contiguous (the inner loop vectorises),
+    then is mirrored into the lower triangle the Cholesky reads.  ``J``
+    holds the pairs' point Jacobians (`site_jacobians`, `normal_jacobians`).
 
     Returns the index of a fibre whose block is not positive definite, or -1.
     """
@@ -156,9 +185,22 @@ def build_preconditioner(A, hess, J, dt, end_start, ends, P):
         Pf = P[f]
         Pf[:, :] = A[f]
         HJ = np.empty((3, na))
+        w = np.empty(na)
         for k in range(end_start[f], end_start[f + 1]):
             l = ends[k] // 2
             Jrow = J[l, ends[k] % 2]
+            if rank[l] == 1:
+                # the row in a local buffer (no aliasing with Pf) and the
+                # full square: this loop vectorises (4x faster than the
+                # triangle read from J); the mirror below keeps the upper one
+                h = dt * hess[l, 0, 0]
+                for c in range(na):
+                    w[c] = Jrow[0, c]
+                for c in range(na):
+                    hj = h * w[c]
+                    for c2 in range(na):
+                        Pf[c, c2] += hj * w[c2]
+                continue
             for a in range(3):
                 for c in range(na):
                     HJ[a, c] = dt * (hess[l, a, 0] * Jrow[0, c] + hess[l, a, 1] * Jrow[1, c]
@@ -206,8 +248,8 @@ PRECONDITIONER_MODES = {"block_jacobi": 0, "additive": 1, "deflated": 2}
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
-                     r, z, t, wc, xc, sc):
+def _apply_two_level(A, link_fibres, rank, hess, J, dt, end_start, ends, g, P, Z, coarse,
+                     mode, r, z, t, wc, xc, sc):
     """z = M^-1 r: block-Jacobi ``B^-1 r`` (mode 0); plus ``Z E^-1 Z^T r``
     (mode 1, additive); or A-DEF2 (mode 2): ``u = B^-1 r``,
     ``z = u + Z E^-1 Z^T (r - K u)``.  t (nf, na), wc, xc, sc (coarse size):
@@ -219,7 +261,7 @@ def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coar
         restrict(Z, r, wc)
     else:
         nf, na = r.shape
-        coupled_matvec(A, link_fibres, hess, J, z, dt, end_start, ends, g, t)
+        coupled_matvec(A, link_fibres, rank, hess, J, z, dt, end_start, ends, g, t)
         for f in range(nf):
             for c in range(na):
                 t[f, c] = r[f, c] - t[f, c]
@@ -230,12 +272,13 @@ def _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coar
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x, rtol,
+def pcg(A, link_fibres, rank, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x, rtol,
         max_iter):
     """Preconditioned CG for the coupled system; x holds the initial guess.
 
     Returns (iterations, relative residual).  The block-Jacobi blocks P must
-    be factorised by `build_preconditioner`; J holds the site Jacobians.
+    be factorised by `build_preconditioner`; J holds the point Jacobians and
+    ``rank`` each pair's rank (3 a link, 1 a contact in its normal frame).
     ``mode`` (`PRECONDITIONER_MODES`): 0 block-Jacobi alone, 1 and 2 add the
     coarse space ``Z`` (nf, na, m) with the factor ``coarse``
     (`core.coarse.CoarseFactor.arrays`) of its operator, additively or
@@ -252,7 +295,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
     wc = np.empty(nc)
     xc = np.empty(nc)
     sc = np.empty(nc)
-    coupled_matvec(A, link_fibres, hess, J, x, dt, end_start, ends, g, q)
+    coupled_matvec(A, link_fibres, rank, hess, J, x, dt, end_start, ends, g, q)
     for f in range(nf):
         for c in range(na):
             r[f, c] = rhs[f, c] - q[f, c]
@@ -270,13 +313,13 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
                      coarse[6], coarse[7], wc, xc, sc)
         t[:, :] = 0.0
         prolong_add(Z, xc, t)
-        coupled_matvec(A, link_fibres, hess, J, t, dt, end_start, ends, g, q)
+        coupled_matvec(A, link_fibres, rank, hess, J, t, dt, end_start, ends, g, q)
         for f in range(nf):
             for c in range(na):
                 x[f, c] += t[f, c]
                 r[f, c] -= q[f, c]
-    _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse, mode,
-                     r, z, t, wc, xc, sc)
+    _apply_two_level(A, link_fibres, rank, hess, J, dt, end_start, ends, g, P, Z, coarse,
+                     mode, r, z, t, wc, xc, sc)
     for f in range(nf):
         for c in range(na):
             p[f, c] = z[f, c]
@@ -284,7 +327,7 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
     it = 0
     while it < max_iter:
         it += 1
-        coupled_matvec(A, link_fibres, hess, J, p, dt, end_start, ends, g, q)
+        coupled_matvec(A, link_fibres, rank, hess, J, p, dt, end_start, ends, g, q)
         pq = _dot(p, q)
         if not pq > 0.0:
             return -it, res
@@ -296,8 +339,8 @@ def pcg(A, link_fibres, hess, J, end_start, ends, rhs, dt, P, Z, coarse, mode, x
         res = np.sqrt(_dot(r, r)) / bnorm
         if res <= rtol:
             return it, res
-        _apply_two_level(A, link_fibres, hess, J, dt, end_start, ends, g, P, Z, coarse,
-                         mode, r, z, t, wc, xc, sc)
+        _apply_two_level(A, link_fibres, rank, hess, J, dt, end_start, ends, g, P, Z,
+                         coarse, mode, r, z, t, wc, xc, sc)
         rz_new = _dot(r, z)
         beta = rz_new / rz
         rz = rz_new
@@ -348,6 +391,26 @@ def point_jacobians(pair_fibres, row_chi, V, n_tan, J):
             for a in range(3):
                 for c in range(na):
                     J[l, e, a, c] = row_chi[l, e, _kc(c, n_tan)] * V[f, c, a]
+
+
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
+def normal_jacobians(pair_fibres, row_chi, normal, V, n_tan, J):
+    """`point_jacobians` of rank-1 pairs in the frame of their normal n:
+    row 0 of ``J[l, e]`` is ``n^T J_le``, rows 1 and 2 are zero.  A pair
+    with stiffness ``k n n^T`` is then the pair ``diag(k, 0, 0)`` of rank 1
+    (`coupled_matvec`, `build_preconditioner`): the same ``J^T h J``."""
+    na = V.shape[1]
+    for l in prange(pair_fibres.shape[0]):
+        n0 = normal[l, 0]
+        n1 = normal[l, 1]
+        n2 = normal[l, 2]
+        for e in range(2):
+            f = pair_fibres[l, e]
+            for c in range(na):
+                J[l, e, 0, c] = row_chi[l, e, _kc(c, n_tan)] * (
+                    n0 * V[f, c, 0] + n1 * V[f, c, 1] + n2 * V[f, c, 2])
+                J[l, e, 1, c] = 0.0
+                J[l, e, 2, c] = 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)

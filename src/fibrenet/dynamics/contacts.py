@@ -42,7 +42,8 @@ def linearise_contacts(con, disc, X_a, X_b, box: float, g_a: float, g_t: float,
     Returns
     -------
     dict with ``fibres`` (nc, 2), ``hess`` (nc, 3, 3) the contact stiffness
-    along its force direction only, ``rows`` (nc, 2, N+1) the interpolation
+    along its force direction only (``k n n^T``: ``k`` (nc,) and the unit
+    ``normal`` n (nc, 3), zero without force), ``rows`` (nc, 2, N+1) the interpolation
     rows of the two points, ``row_chi`` the same times chi, ``r`` (nc, 3) the
     contact vectors at X_a and ``f`` (nc, 3) the offset forces.
     """
@@ -54,6 +55,8 @@ def linearise_contacts(con, disc, X_a, X_b, box: float, g_a: float, g_t: float,
     rows = np.empty((nc, 2, n_pos))
     row_chi = np.empty((nc, 2, n_pos))
     hess = np.empty((nc, 3, 3))
+    normal = np.empty((nc, 3))
+    k_n = np.empty(nc)
     f_off = np.empty((nc, 3))
     r = np.empty((nc, 3))
     has_b = X_b is not None
@@ -62,15 +65,15 @@ def linearise_contacts(con, disc, X_a, X_b, box: float, g_a: float, g_t: float,
                     np.ascontiguousarray(con.image_y, dtype=float),
                     np.ascontiguousarray(con.force), nodes, w, atol, disc.chi, X_a,
                     X_b if has_b else X_a, has_b, float(box) * (g_t - g_a),
-                    rows, row_chi, hess, f_off, r)
+                    rows, row_chi, hess, normal, k_n, f_off, r)
     scatter_pair_forces(con.fibres, rows, f_off, forces)
-    return {"fibres": con.fibres, "hess": hess, "rows": rows, "row_chi": row_chi,
-            "r": r, "f": f_off}
+    return {"fibres": con.fibres, "hess": hess, "normal": normal, "k": k_n, "rows": rows,
+            "row_chi": row_chi, "r": r, "f": f_off}
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _linearise_into(fibres, s, con_hess, offset, image_y, force, nodes, w, atol, chi, X_a,
-                    X_b, has_b, shift, rows, row_chi, hess, f_off, r):
+                    X_b, has_b, shift, rows, row_chi, hess, normal, k_out, f_off, r):
     """Per contact: the interpolation rows of its two points (barycentric,
     second kind; a point on a node takes that node), the points at X_a (and
     their motion to X_b), the stiffness ``k_n n n^T`` along the summed force
@@ -135,7 +138,9 @@ def _linearise_into(fibres, s, con_hess, offset, image_y, force, nodes, w, atol,
         else:
             for a in range(3):
                 n[a] = 0.0
+        k_out[l] = k_n
         for a in range(3):
+            normal[l, a] = n[a]
             for b in range(3):
                 hess[l, a, b] = k_n * n[a] * n[b]
         for a in range(3):

@@ -92,14 +92,15 @@ class CoupledSolver:
         """Mean PCG iterations per solve (0 before the first)."""
         return self.iterations / self.solves if self.solves else 0.0
 
-    def solve(self, A, rhs, V, alpha, fibres, hess, J, end_start, ends, coupling_dt,
+    def solve(self, A, rhs, V, alpha, fibres, rank, hess, J, end_start, ends, coupling_dt,
               step: int, t0: float) -> None:
         """Solve the coupled system for ``alpha`` (in place; its content is the
         warm start unless ``step == 0`` or it is not finite).
 
         ``A``, ``rhs``, ``V``: the per-fibre blocks, right-hand sides and
-        velocity maps of the step; ``fibres``, ``hess``, ``J``: the coupled
-        point pairs (fibre pairs, 3x3 Hessian blocks, point Jacobians);
+        velocity maps of the step; ``fibres``, ``rank``, ``hess``, ``J``: the
+        coupled point pairs (fibre pairs, rank 3 for a link and 1 for a
+        contact in its normal frame, 3x3 Hessian blocks, point Jacobians);
         ``end_start``, ``ends``: the pairs by fibre
         (`fibrenet.core.coupled.link_ends_by_fibre`); ``coupling_dt``: the
         implicit time weight of the pair forces.  Raises `FibreBlowUp` (at
@@ -107,7 +108,7 @@ class CoupledSolver:
         PCG does not converge."""
         if self._P is None or self._P.shape != A.shape:
             self._P = np.zeros(A.shape)
-        bad = build_preconditioner(A, hess, J, coupling_dt, end_start, ends, self._P)
+        bad = build_preconditioner(A, rank, hess, J, coupling_dt, end_start, ends, self._P)
         if bad >= 0:
             raise FibreBlowUp(step, t0, bad, "preconditioner block not positive definite")
         mode = PRECONDITIONER_MODES[self.preconditioner]
@@ -115,12 +116,12 @@ class CoupledSolver:
         if step == 0 or not np.all(np.isfinite(alpha)):
             alpha[:] = 0.0
         if not mode:
-            its, res = pcg(A, fibres, hess, J, end_start, ends, rhs, coupling_dt, self._P,
+            its, res = pcg(A, fibres, rank, hess, J, end_start, ends, rhs, coupling_dt, self._P,
                            np.zeros(A.shape[:2] + (0,)), CoarseFactor.empty().arrays, 0, alpha,
                            self.rtol, self.max_iter)
         else:
-            its, res = self._two_level(A, rhs, V, alpha, fibres, hess, J, end_start, ends,
-                                       coupling_dt, mode)
+            its, res = self._two_level(A, rhs, V, alpha, fibres, rank, hess, J, end_start,
+                                       ends, coupling_dt, mode)
         if its < 0:
             raise FibreBlowUp(step, t0, -1,
                               f"coupled link solve did not converge: relative residual "
@@ -128,7 +129,8 @@ class CoupledSolver:
         self.iterations += its
         self.solves += 1
 
-    def _two_level(self, A, rhs, V, alpha, fibres, hess, J, end_start, ends, coupling_dt, mode):
+    def _two_level(self, A, rhs, V, alpha, fibres, rank, hess, J, end_start, ends, coupling_dt,
+                   mode):
         Z = np.empty(A.shape[:2] + (self.coarse_modes,))
         rigid_modes(V, self.coarse_modes, Z)
         fresh = (self.coarse_refresh == 0 or self._coarse is None
@@ -142,7 +144,7 @@ class CoupledSolver:
                 self.factorisations += 1
             # with a kept factor: at most 2 coarse_refresh iterations
             cap = self.max_iter if fresh else 2 * self.coarse_refresh
-            its, res = pcg(A, fibres, hess, J, end_start, ends, rhs, coupling_dt, self._P, Z,
+            its, res = pcg(A, fibres, rank, hess, J, end_start, ends, rhs, coupling_dt, self._P, Z,
                            self._coarse[1].arrays, mode, alpha, self.rtol, cap)
             if its >= 0 or fresh:
                 break

@@ -20,8 +20,8 @@ import xarray as xr
 from ..core.chebyshev import discretisation
 from ..core.mobility import local_drag_coefficient
 from ..core.sterics import StericPairList, steric_forces
-from ..core.coupled import (implicit_pair_correction, link_ends_by_fibre, point_jacobians,
-                           scatter_pair_forces)
+from ..core.coupled import (implicit_pair_correction, link_ends_by_fibre, normal_jacobians,
+                            point_jacobians, scatter_pair_forces)
 from ..core.link_kernels import link_stress_by_group_into
 from ..core.timestep import (add_generalised_force, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
@@ -386,8 +386,8 @@ class Simulation:
     def coupled_system(self) -> dict:
         """The coupled implicit system of the last step with implicit links (and
         no contacts), for inspection: ``A`` and ``rhs`` (the per-fibre blocks
-        and right-hand sides), ``fibres``, ``hess``, ``J`` (the links' fibre
-        pairs, Hessian blocks, site Jacobians), ``end_start``, ``ends`` (the
+        and right-hand sides), ``fibres``, ``rank``, ``hess``, ``J`` (the links'
+        fibre pairs, their rank 3, Hessian blocks, site Jacobians), ``end_start``, ``ends`` (the
         links by fibre), ``coupling_dt`` and the solution ``alpha``: the
         arguments of `fibrenet.core.coupled.coupled_matvec`."""
         if (not (self._n_links and self.link_scheme == "implicit") or self.solver.solves == 0
@@ -396,7 +396,7 @@ class Simulation:
                              "steric contacts")
         lt = self.link_terms
         return {"A": self._A.copy(), "rhs": self._rhs.copy(), "fibres": lt.links.fibres,
-                "hess": lt.hess.copy(), "J": lt.J.copy(), "end_start": lt.end_start,
+                "rank": np.full(self._n_links, 3, dtype=np.int64), "hess": lt.hess.copy(), "J": lt.J.copy(), "end_start": lt.end_start,
                 "ends": lt.ends, "coupling_dt": self._coupling_dt,
                 "alpha": self._alpha.copy()}
 
@@ -651,29 +651,33 @@ class Simulation:
         if implicit or contact is not None:
             nl = self._n_links if implicit else 0
             if contact is None:
-                pairs = None
                 fibres_all, hess_all, J_all = lt.links.fibres, lt.hess, lt.J
                 end_start, ends = lt.end_start, lt.ends
-            else:
-                # links and contacts as one list of point pairs (links first)
-                nc = len(contact["fibres"])
-                if nl:
-                    fibres_all = np.concatenate([lt.links.fibres, contact["fibres"]])
-                    hess_all = np.concatenate([lt.hess, contact["hess"]])
-                    row_chi = np.concatenate([lt.site_rows(), contact["row_chi"]])
-                else:
-                    fibres_all, hess_all = contact["fibres"], contact["hess"]
-                    row_chi = contact["row_chi"]
-                J_all = np.empty((nl + nc, 2, 3, self._A.shape[1]))
-                end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
-                pairs = (row_chi,)
-            if pairs is None:
+                rank = np.full(nl, 3, dtype=np.int64)
                 lt.jacobians(self._V, self.n_tangent)                # into J_all = lt.J
             else:
-                point_jacobians(fibres_all, pairs[0], self._V, self.n_tangent, J_all)
+                # links and contacts as one list of point pairs (links first);
+                # a contact k n n^T enters in the frame of its normal n, as the
+                # rank-1 pair diag(k, 0, 0) with the Jacobian row n^T J
+                nc = len(contact["fibres"])
+                hess_c = np.zeros((nc, 3, 3))
+                hess_c[:, 0, 0] = contact["k"]
+                J_all = np.empty((nl + nc, 2, 3, self._A.shape[1]))
+                if nl:
+                    fibres_all = np.concatenate([lt.links.fibres, contact["fibres"]])
+                    hess_all = np.concatenate([lt.hess, hess_c])
+                    point_jacobians(lt.links.fibres, lt.site_rows(), self._V, self.n_tangent,
+                                    J_all[:nl])
+                else:
+                    fibres_all, hess_all = contact["fibres"], hess_c
+                normal_jacobians(contact["fibres"], contact["row_chi"], contact["normal"],
+                                 self._V, self.n_tangent, J_all[nl:])
+                rank = np.full(nl + nc, 3, dtype=np.int64)
+                rank[nl:] = 1
+                end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
             self._coupling_dt = theta * h
-            self.solver.solve(self._A, self._rhs, self._V, self._alpha, fibres_all, hess_all,
-                              J_all, end_start, ends, theta * h, self.step_count, t0)
+            self.solver.solve(self._A, self._rhs, self._V, self._alpha, fibres_all, rank,
+                              hess_all, J_all, end_start, ends, theta * h, self.step_count, t0)
             force_impl = np.zeros_like(self._zero_force)
             if nl:
                 dforce = lt.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
@@ -681,9 +685,10 @@ class Simulation:
                 other[:, 0] = lt.stress(r_a, f_lin + dforce, self.groups, self.n_groups,
                                         self.volume)
             if contact is not None:
-                df = np.empty((len(contact["fibres"]), 3))
-                implicit_pair_correction(contact["fibres"], contact["hess"], J_all[nl:],
-                                         self._alpha, theta * h, df)
+                dfn = np.empty((nc, 3))
+                implicit_pair_correction(contact["fibres"], hess_all[nl:], J_all[nl:],
+                                         self._alpha, theta * h, dfn)
+                df = dfn[:, :1] * contact["normal"]        # back from the normal frame
                 scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
                 out = np.zeros((self.n_groups, 3, 3))
                 link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
