@@ -165,12 +165,13 @@ def combine_states(tau, tau_prev, xmp, xmp_prev, a, b, c, tau_out, xmp_out):
             xmp_out[f, d] = (a * xmp[f, d] + b * xmp_prev[f, d]) / c
 
 
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def positions_from_state(tau, xmp, chi):
-    """Positions (n_fibres, N+1, 3) from tangents and midpoints."""
+    """Positions (n_fibres, N+1, 3) from tangents and midpoints (parallel
+    over fibres, each fibre's arithmetic in a fixed order)."""
     nf = tau.shape[0]
     X = np.empty((nf, chi.shape[0], 3))
-    for f in range(nf):
+    for f in prange(nf):
         _positions(tau[f], xmp[f], chi, X[f])
     return X
 

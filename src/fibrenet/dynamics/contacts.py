@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from numba import njit
+from numba import njit, prange
 
 from ..core.chebyshev import barycentric_weights
 from ..core.coupled import scatter_pair_forces
@@ -71,7 +71,7 @@ def linearise_contacts(con, disc, X_a, X_b, box: float, g_a: float, g_t: float,
             "row_chi": row_chi, "r": r, "f": f_off}
 
 
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def _linearise_into(fibres, s, con_hess, offset, image_y, force, nodes, w, atol, chi, X_a,
                     X_b, has_b, shift, rows, row_chi, hess, normal, k_out, f_off, r):
     """Per contact: the interpolation rows of its two points (barycentric,
@@ -82,11 +82,11 @@ def _linearise_into(fibres, s, con_hess, offset, image_y, force, nodes, w, atol,
     = L (g_t - g_a) times ``image_y`` in x) and the contact vector at X_a."""
     nc = fibres.shape[0]
     n_pos = nodes.shape[0]
-    pa = np.empty((2, 3))
-    pb = np.empty((2, 3))
-    e = np.empty(3)
-    n = np.empty(3)
-    for l in range(nc):
+    for l in prange(nc):            # contacts are independent
+        pa = np.empty((2, 3))
+        pb = np.empty((2, 3))
+        e = np.empty(3)
+        n = np.empty(3)
         for side in range(2):
             t = s[l, side]
             hit = -1

@@ -142,3 +142,39 @@ def test_searches_drop_the_skin_while_it_does_not_pay():
     # the mean reuses go 2 -> 1 -> 0.5 < 0.8 after two never-reused lists
     assert skins == [skin, skin] + [0.0] * n + [skin, 0.0]
     assert plist.reuses == 0
+
+
+def test_search_chunks_and_retries_give_the_same_list(monkeypatch):
+    """The search runs in chunks of cells, in parallel: the canonical list is
+    the same whatever the number of chunks, and also when the first output
+    arrays are too short and the search is repeated with larger ones."""
+    from fibrenet.core.sterics import pairs
+
+    net = _network()
+    disc = net.discretisation
+    X = net.positions.copy()
+    X[..., 0] += 0.3 * X[..., 1]
+    calls = []
+    real = pairs.find_pairs
+
+    def spy(*args):
+        out = real(*args)
+        calls.append([np.copy(a) for a in (out.coarse, out.start, out.fine_p, out.fine_q0,
+                                           out.fine_q1)])
+        return out
+
+    monkeypatch.setattr(pairs, "find_pairs", spy)
+    settings = [(8, 4, (256, 1024)), (1, 4, (256, 1024)), (3, 4, (256, 1024)),
+                (5, 0, (1, 1))]                       # the last one must retry
+    results = []
+    for chunks, per_point, floor in settings:
+        monkeypatch.setattr(pairs, "SEARCH_CHUNKS", chunks)
+        monkeypatch.setattr(pairs, "_PER_POINT", per_point)
+        monkeypatch.setattr(pairs, "_MIN_CAPACITY", floor)
+        results.append(steric_forces(X, disc, BOX, 0.3, A, 1.0, groups=net.groups,
+                                     contacts=True, pair_list=StericPairList(2 * A)))
+    assert len(calls) == len(settings) and len(calls[0][0]) > 10
+    for c, r in zip(calls[1:], results[1:]):
+        for a, b in zip(calls[0], c):
+            assert np.array_equal(a, b)
+        _same(results[0], r)

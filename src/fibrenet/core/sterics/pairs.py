@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..periodic import cell_list, neighbour_cell, reduce_strain
 
@@ -49,9 +49,11 @@ __all__ = ["StericPairList"]
 
 
 @njit(cache=True, error_model="numpy")
-def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells,
-                 cp_int, fp_p, fp_q0, fp_q1):
-    """Every pair of fine points closer than ``r_list``, through coarse points.
+def _build_pairs_cells(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut,
+                       cells, c_lo, c_hi, cp_int, fp_p, fp_q0, fp_q1):
+    """Every pair of fine points closer than ``r_list``, through coarse points,
+    met from the cells ``c_lo <= c < c_hi`` of the cell list ``cells``
+    (`_cells`).
 
     Each fine point belongs to one coarse point: the fine points of coarse
     point P are ``fine_start[P] <= p < fine_start[P + 1]`` (fibres stored
@@ -61,22 +63,22 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
     points at ``coarse_cut`` finds every coarse pair that can hold a close
     fine pair, and each fine pair lies in exactly one coarse pair.
 
-    Each physical coarse pair is met once and oriented P < Q (or, P = Q: a
-    point and its own periodic image, the image positive in lexicographic
-    order); the genuine self-pairs of a fibre (same fibre, zero image) are
-    left out.  A coarse pair with at least one close fine pair is written as
-    ``cp_int[k] = (P, Q, m_0, m_1, m_2, begin)`` (m: the image between the
-    unwrapped points in the frame of ``strain``; its fine pairs are the runs
-    ``fp_p[k]`` with ``fp_q0[k] <= q < fp_q1[k]``, k from begin up to the
-    next record's begin: a point's partners along the other fibre are
-    mostly one contiguous run), its fine pairs in (p, q) order.  Only fine points within ``r_list + d`` of the
+    Each physical coarse pair is met once, from one of its two cells, and
+    oriented P < Q (or, P = Q: a point and its own periodic image, the image
+    positive in lexicographic order); the genuine self-pairs of a fibre
+    (same fibre, zero image) are left out.  A coarse pair with at least one
+    close fine pair is written as ``cp_int[k] = (P, Q, m_0, m_1, m_2,
+    begin)`` (m: the image between the unwrapped points in the frame of
+    ``strain``; its fine pairs are the runs ``fp_p[k]`` with ``fp_q0[k] <=
+    q < fp_q1[k]``, k from begin up to the next record's begin: a point's
+    partners along the other fibre are mostly one contiguous run), its fine
+    pairs in (p, q) order.  Only fine points within ``r_list + d`` of the
     other coarse point can have a partner (triangle inequality): the others
     are skipped.  Returns (number of coarse pairs, number of runs), or
     (-1, -1) if an output array is too short.
     """
-    n_c = Yc.shape[0]
     g = strain
-    W, M, nc0, nc1, nc2, cell_of, start, order = cell_list(Yc, box, g, coarse_cut, max_cells)
+    nc0, nc1, nc2, start, order, Ws, Ms = cells
     rl2 = r_list * r_list
     cc2 = coarse_cut * coarse_cut
     d_own = 0.5 * (coarse_cut - r_list)
@@ -85,21 +87,12 @@ def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_c
     cap_f = fp_p.shape[0]
     n_cp = 0
     n_fp = 0
-    # the coarse data in cell order: a neighbour cell's points are contiguous
-    Ws = np.empty((n_c, 3))
-    Ms = np.empty((n_c, 3), dtype=np.int64)
-    for idx in range(n_c):
-        Q = order[idx]
-        for j in range(3):
-            Ws[idx, j] = W[Q, j]
-            Ms[idx, j] = M[Q, j]
     # with at least 3 cells per direction the 27 neighbour cells are distinct
     # and hold no second image of a point: each physical pair is then met
     # once from one of its two cells (half the stencil; in its own cell, the
     # later point).  Smaller boxes use the full stencil with Q >= P.
     half = nc0 >= 3 and nc1 >= 3 and nc2 >= 3
-    n_cells = start.shape[0] - 1
-    for c in range(n_cells):
+    for c in range(c_lo, c_hi):
         c2 = c % nc2
         c1 = (c // nc2) % nc1
         c0 = c // (nc1 * nc2)
@@ -240,6 +233,82 @@ class PairList:
         return self.coarse.shape[0]
 
 
+@njit(cache=True, error_model="numpy")
+def _cells(Yc, box, strain, coarse_cut, max_cells):
+    """The cell list of the coarse points at ``coarse_cut`` for
+    `_build_pairs_cells`: (nc0, nc1, nc2, start, order, Ws, Ms), with the
+    wrapped coordinates W and wrapping images M in cell order (a neighbour
+    cell's points are contiguous)."""
+    W, M, nc0, nc1, nc2, cell_of, start, order = cell_list(Yc, box, strain, coarse_cut,
+                                                          max_cells)
+    n_c = Yc.shape[0]
+    Ws = np.empty((n_c, 3))
+    Ms = np.empty((n_c, 3), dtype=np.int64)
+    for idx in range(n_c):
+        Q = order[idx]
+        for j in range(3):
+            Ws[idx, j] = W[Q, j]
+            Ms[idx, j] = M[Q, j]
+    return nc0, nc1, nc2, start, order, Ws, Ms
+
+
+#: the cell list is searched in this many chunks of consecutive cells, in
+#: parallel; the chunks' pairs are put in one canonical order after, so the
+#: list does not depend on the chunks or the thread count
+SEARCH_CHUNKS = 8
+# first output capacity of a chunk: coarse pairs and runs per point, and floors
+_PER_POINT = 4
+_MIN_CAPACITY = (256, 1024)
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells,
+                 cp_int, fp_p, fp_q0, fp_q1, counts):
+    """`_build_pairs_cells` over all cells in `SEARCH_CHUNKS` chunks (parallel):
+    chunk k writes into ``cp_int[k]``, ``fp_*[k]`` and its counts (coarse
+    pairs, runs) into ``counts[k]`` (-1 if its arrays were too short)."""
+    cells = _cells(Yc, box, strain, coarse_cut, max_cells)
+    n_cells = cells[3].shape[0] - 1
+    n_chunks = counts.shape[0]
+    for k in prange(n_chunks):
+        lo = (n_cells * k) // n_chunks
+        hi = (n_cells * (k + 1)) // n_chunks
+        n_cp, n_fp = _build_pairs_cells(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list,
+                                        coarse_cut, cells, lo, hi, cp_int[k], fp_p[k],
+                                        fp_q0[k], fp_q1[k])
+        counts[k, 0] = n_cp
+        counts[k, 1] = n_fp
+
+
+@njit(cache=True, error_model="numpy")
+def _join_chunks(cp_int, fp_p, fp_q0, fp_q1, counts):
+    """The chunks' pairs as one list, in chunk order (the run offsets
+    ``begin`` moved by the runs of the chunks before)."""
+    n_cp = 0
+    n_fp = 0
+    for k in range(counts.shape[0]):
+        n_cp += counts[k, 0]
+        n_fp += counts[k, 1]
+    cp = np.empty((n_cp, 6), dtype=np.int64)
+    p = np.empty(n_fp, dtype=np.int64)
+    q0 = np.empty(n_fp, dtype=np.int64)
+    q1 = np.empty(n_fp, dtype=np.int64)
+    i = 0
+    j = 0
+    for k in range(counts.shape[0]):
+        for a in range(counts[k, 0]):
+            for b in range(5):
+                cp[i, b] = cp_int[k, a, b]
+            cp[i, 5] = cp_int[k, a, 5] + j
+            i += 1
+        for a in range(counts[k, 1]):
+            p[j] = fp_p[k, a]
+            q0[j] = fp_q0[k, a]
+            q1[j] = fp_q1[k, a]
+            j += 1
+    return cp, n_cp, p, q0, q1, n_fp
+
+
 def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut, max_cells):
     """All fine point pairs closer than ``r_list``, in canonical order.
 
@@ -251,21 +320,26 @@ def find_pairs(Yc, coarse_fibre, Yf, fine_start, box, strain, r_list, coarse_cut
     g = float(strain)
     g_r = reduce_strain(g)
     k = int(round(g - g_r))
-    cap_c = max(1024, 4 * Yc.shape[0])
-    cap_f = max(4096, 4 * Yf.shape[0])
+    n_chunks = SEARCH_CHUNKS
+    # per chunk: its share of 4 coarse pairs per coarse point and 4 runs per
+    # fine point (the seed-1 network lists 0.5 and 0.2 without skin)
+    cap_c = max(_MIN_CAPACITY[0], (_PER_POINT * Yc.shape[0]) // n_chunks)
+    cap_f = max(_MIN_CAPACITY[1], (_PER_POINT * Yf.shape[0]) // n_chunks)
+    counts = np.empty((n_chunks, 2), dtype=np.int64)
     while True:
-        cp_int = np.empty((cap_c, 6), dtype=np.int64)
-        fp_p = np.empty(cap_f, dtype=np.int64)
-        fp_q0 = np.empty(cap_f, dtype=np.int64)
-        fp_q1 = np.empty(cap_f, dtype=np.int64)
-        n_cp, n_fp = _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, g_r, r_list,
-                                  coarse_cut, max_cells, cp_int, fp_p, fp_q0, fp_q1)
-        if n_cp >= 0:
+        cp_int = np.empty((n_chunks, cap_c, 6), dtype=np.int64)
+        fp_p = np.empty((n_chunks, cap_f), dtype=np.int64)
+        fp_q0 = np.empty((n_chunks, cap_f), dtype=np.int64)
+        fp_q1 = np.empty((n_chunks, cap_f), dtype=np.int64)
+        _build_pairs(Yc, coarse_fibre, Yf, fine_start, box, g_r, r_list, coarse_cut, max_cells,
+                     cp_int, fp_p, fp_q0, fp_q1, counts)
+        if counts.min() >= 0:
             break
         cap_c *= 4                     # rare: more close pairs than guessed
         cap_f *= 4
-    coarse, start, run_p, run_q0, run_q1 = _canonical(cp_int, n_cp, fp_p, fp_q0, fp_q1, n_fp,
-                                                      k, Yc.shape[0])
+    cp, n_cp, p, q0, q1, n_fp = _join_chunks(cp_int, fp_p, fp_q0, fp_q1, counts)
+    coarse, start, run_p, run_q0, run_q1 = _canonical(cp, n_cp, p, q0, q1, n_fp, k,
+                                                      Yc.shape[0])
     return PairList(coarse, start, run_p, run_q0, run_q1)
 
 
