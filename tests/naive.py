@@ -493,3 +493,12 @@ def coupled_operator(A, fibres, hess, J, dt):
         B[:, j * na:(j + 1) * na] -= J[l, 1]
         K += dt * B.T @ hess[l] @ B
     return K
+
+
+def link_ends_by_fibre(link_fibres, n_fibres):
+    """The pair ends ``2 l + e`` grouped by fibre, each fibre's in increasing
+    order, as (CSR start, ends): a stable argsort of the flattened fibres."""
+    flat = np.asarray(link_fibres, dtype=np.int64).reshape(-1)
+    start = np.zeros(n_fibres + 1, dtype=np.int64)
+    start[1:] = np.cumsum(np.bincount(flat, minlength=n_fibres))
+    return start, np.argsort(flat, kind="stable")

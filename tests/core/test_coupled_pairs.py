@@ -107,3 +107,15 @@ def test_rank_one_pcg_reaches_the_dense_solution(system):
     exact = np.linalg.solve(s["K"], rhs.ravel())
     cond = np.linalg.cond(s["K"])
     assert np.linalg.norm(x.ravel() - exact) <= cond * rtol * np.linalg.norm(exact)
+
+
+@pytest.mark.parametrize("n_pairs", [0, 1, 7, 2000])
+def test_ends_by_fibre_is_the_stable_argsort(n_pairs):
+    """The CSR list of pair ends per fibre equals the stable argsort of
+    `tests/naive.py` (no pairs, one, and many with repeated fibres)."""
+    rng = np.random.default_rng(n_pairs)
+    fibres = rng.integers(0, 40, (n_pairs, 2))
+    start, ends = link_ends_by_fibre(fibres, 40)
+    ref_start, ref_ends = naive.link_ends_by_fibre(fibres, 40)
+    assert np.array_equal(start, ref_start)
+    assert np.array_equal(ends, ref_ends)

@@ -158,11 +158,26 @@ def link_ends_by_fibre(link_fibres, n_fibres):
     """CSR list of the link ends at each fibre: ends ``2 l + e`` of fibre f are
     ``ends[start[f]:start[f + 1]]``, in increasing order (so a fibre's
     updates are added in link order, as a serial loop over links would)."""
-    lf = np.asarray(link_fibres, dtype=np.int64).reshape(-1)      # [l0e0, l0e1, l1e0, ...]
-    order = np.argsort(lf, kind="stable")
+    lf = np.ascontiguousarray(link_fibres, dtype=np.int64).reshape(-1)   # [l0e0, l0e1, ...]
+    return _ends_by_fibre(lf, int(n_fibres))
+
+
+@njit(cache=True, error_model="numpy")
+def _ends_by_fibre(lf, n_fibres):
+    """Counting sort of the ends by fibre (stable: increasing end index
+    within a fibre)."""
     start = np.zeros(n_fibres + 1, dtype=np.int64)
-    start[1:] = np.cumsum(np.bincount(lf, minlength=n_fibres))
-    return start, order.astype(np.int64)
+    for k in range(lf.shape[0]):
+        start[lf[k] + 1] += 1
+    for f in range(n_fibres):
+        start[f + 1] += start[f]
+    fill = start[:-1].copy()
+    ends = np.empty(lf.shape[0], dtype=np.int64)
+    for k in range(lf.shape[0]):
+        f = lf[k]
+        ends[fill[f]] = k
+        fill[f] += 1
+    return start, ends
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
