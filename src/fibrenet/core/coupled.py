@@ -20,7 +20,10 @@ positive-definite system for all alphas,
 solved by conjugate gradients preconditioned with each fibre's diagonal
 block ``A_f + theta dt sum_{l at f} J_lf^T h_l J_lf`` (Cholesky-factorised).  The
 site Jacobians ``J_le[a, c] = (R_u chi)[p, k_c] v_c[a]`` are formed once per
-step (`site_jacobians`, 3 x n_alpha per link end).  Optionally (`pcg`'s
+step (`site_jacobians`, 3 x n_alpha per link end).  Steric contacts, whose
+stiffness ``k n n^T`` has rank 1, are pairs of ``rank`` 1 stored in the frame
+of their normal (`normal_jacobians`: the one row ``n^T J_le``), which every
+kernel here reads alone.  Optionally (`pcg`'s
 ``mode``) a coarse space of per-fibre rigid-body modes (`core.coarse`) is
 added to the block-Jacobi blocks, additively or by deflation.
 
