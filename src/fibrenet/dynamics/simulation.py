@@ -386,19 +386,20 @@ class Simulation:
     def coupled_system(self) -> dict:
         """The coupled implicit system of the last step with implicit links (and
         no contacts), for inspection: ``A`` and ``rhs`` (the per-fibre blocks
-        and right-hand sides), ``fibres``, ``rank``, ``hess``, ``J`` (the links'
-        fibre pairs, their rank 3, Hessian blocks, site Jacobians), ``end_start``, ``ends`` (the
-        links by fibre), ``coupling_dt`` and the solution ``alpha``: the
-        arguments of `fibrenet.core.coupled.coupled_matvec`."""
+        and right-hand sides), ``fibres``, ``rank``, ``hess``, ``J`` (the
+        links' fibre pairs, their rank 3, Hessian blocks, site Jacobians),
+        ``end_start``, ``ends`` (the links by fibre), ``coupling_dt`` and the
+        solution ``alpha``: the arguments of
+        `fibrenet.core.coupled.coupled_matvec`."""
         if (not (self._n_links and self.link_scheme == "implicit") or self.solver.solves == 0
                 or self.last_contact_count):
             raise ValueError("coupled_system: the last step had no implicit links, or had "
                              "steric contacts")
         lt = self.link_terms
         return {"A": self._A.copy(), "rhs": self._rhs.copy(), "fibres": lt.links.fibres,
-                "rank": np.full(self._n_links, 3, dtype=np.int64), "hess": lt.hess.copy(), "J": lt.J.copy(), "end_start": lt.end_start,
-                "ends": lt.ends, "coupling_dt": self._coupling_dt,
-                "alpha": self._alpha.copy()}
+                "rank": np.full(self._n_links, 3, dtype=np.int64), "hess": lt.hess.copy(),
+                "J": lt.J.copy(), "end_start": lt.end_start, "ends": lt.ends,
+                "coupling_dt": self._coupling_dt, "alpha": self._alpha.copy()}
 
     def arc_lengths(self) -> np.ndarray:
         """Discrete arc length of each fibre: Fejer quadrature of |tau_k|."""
