@@ -119,3 +119,12 @@ def test_ends_by_fibre_is_the_stable_argsort(n_pairs):
     ref_start, ref_ends = naive.link_ends_by_fibre(fibres, 40)
     assert np.array_equal(start, ref_start)
     assert np.array_equal(ends, ref_ends)
+
+
+def test_ends_by_fibre_rejects_fibres_out_of_range():
+    """A pair naming a fibre outside 0..n-1 is refused with the range, not
+    written out of bounds."""
+    with pytest.raises(ValueError, match="link_fibres must index fibres 0..39"):
+        link_ends_by_fibre(np.array([[0, 40]]), 40)
+    with pytest.raises(ValueError, match="got -1"):
+        link_ends_by_fibre(np.array([[-1, 3]]), 40)

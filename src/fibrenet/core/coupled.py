@@ -162,6 +162,10 @@ def link_ends_by_fibre(link_fibres, n_fibres):
     ``ends[start[f]:start[f + 1]]``, in increasing order (so a fibre's
     updates are added in link order, as a serial loop over links would)."""
     lf = np.ascontiguousarray(link_fibres, dtype=np.int64).reshape(-1)   # [l0e0, l0e1, ...]
+    if lf.size and (lf.min() < 0 or lf.max() >= n_fibres):
+        # the counting sort indexes by fibre without bounds checks
+        raise ValueError(f"link_fibres must index fibres 0..{int(n_fibres) - 1}, "
+                         f"got {lf.min()}..{lf.max()}")
     return _ends_by_fibre(lf, int(n_fibres))
 
 
