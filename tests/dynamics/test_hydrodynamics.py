@@ -268,3 +268,72 @@ def test_extrapolated_start_solves_the_same_steps_in_fewer_iterations():
             sim.step()
         its[start] = sim.hydrodynamics.gmres_iterations - i0
     assert its["extrapolated"] <= 0.8 * its["previous"]
+
+
+def test_a_trial_local_step_is_not_judged_by_the_divergence_guard():
+    """An evaluation inside GMRES (``trial``) may move a fibre farther than
+    the guard allows a step; it still stops on a non-finite result."""
+    X = fibrenet.straight_fibres(np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0, 0]]), 4)
+    make = lambda: fibrenet.Simulation(X, radius=A, bending_stiffness=1.0, dt=1e-3, box=1.0)
+    fast = np.zeros_like(X)
+    fast[..., 1] = 1e3                          # 1 a step: four times the bound 0.25
+    sim = make()
+    sim.extra_velocity = fast
+    with pytest.raises(fibrenet.FibreBlowUp, match="moved"):
+        sim.local_step()
+    sim.local_step(trial=True)
+    assert np.allclose(sim.positions[..., 1] - X[..., 1], 1.0, rtol=1e-12)
+    sim = make()
+    sim.extra_velocity = np.full_like(X, np.nan)
+    with pytest.raises(fibrenet.FibreBlowUp, match="non-finite"):
+        sim.local_step(trial=True)
+
+
+def _wild(state, fibre=0, speed=1e3):
+    u = state["hydro_u"].copy()
+    u[fibre] += speed
+    return u
+
+
+def test_a_wild_gmres_start_does_not_stop_the_step():
+    """A start that would move a fibre four times the guard's bound in one
+    step is only GMRES's first trial: the step converges to the answer of a
+    sensible start.  Bound: dt x cond(I - J) x rtol x |T(x0)|, with
+    cond about 10, rtol 1e-9 and |T(x0)| below 10 |x0| ~ 1e4 (1e3 on 7
+    nodes), is 1e-7 (measured 3e-13)."""
+    a = _sheared_network("previous", rtol=1e-9, tol=1e-10, solver_rtol=1e-12)
+    for _ in range(2):
+        a.step()
+    state = a.get_state()
+    b = _sheared_network("previous", rtol=1e-9, tol=1e-10, solver_rtol=1e-12)
+    b.set_state(dict(state, hydro_u=_wild(state)))
+    its, steps = a.hydrodynamics.gmres_iterations, a.hydrodynamics.local_steps
+    a.step()
+    b.step()
+    # a: the start, one trial per iteration, the step; b: its start twice,
+    # as a step (stopped by the guard) and as a trial
+    assert a.hydrodynamics.local_steps - steps == a.hydrodynamics.gmres_iterations - its + 2
+    assert b.hydrodynamics.local_steps == b.hydrodynamics.gmres_iterations + 3
+    assert np.abs(a.positions - b.positions).max() <= 1e-7
+
+
+def test_the_extrapolated_start_falls_back_after_a_jump():
+    """After a step in which u_I changed by more than its own size, the
+    extrapolated start is the previous velocity: the step is bitwise the one
+    of the previous start.  A smooth history is extrapolated."""
+    a = _sheared_network("extrapolated")
+    for _ in range(3):
+        a.step()
+    state = a.get_state()
+    assert a.hydrodynamics.extrapolated_starts == 1
+    jump = dict(state, hydro_u_prev=_wild(state, speed=10.0))
+    runs = {}
+    for start, st in (("extrapolated", jump), ("previous", state), ("smooth", state)):
+        sim = _sheared_network("previous" if start == "previous" else "extrapolated")
+        sim.set_state(st)
+        runs[start] = (np.concatenate([x.ravel() for x in sim.step()]), sim.positions,
+                       sim.hydrodynamics.extrapolated_starts)
+    assert runs["extrapolated"][2] == 0 and runs["smooth"][2] == 1
+    assert np.array_equal(runs["extrapolated"][0], runs["previous"][0])
+    assert np.array_equal(runs["extrapolated"][1], runs["previous"][1])
+    assert not np.array_equal(runs["smooth"][1], runs["previous"][1])

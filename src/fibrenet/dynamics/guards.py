@@ -64,15 +64,19 @@ def _nonaffine_moves(tau, xmp, tau_new, xmp_new, chi, dg, out):
         out[f] = best
 
 
-def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other) -> None:
+def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other,
+                     bounds: bool = True) -> None:
     """`FibreBlowUp` if the step of ``sim`` from its current state to
-    ``(tau_new, xmp_new)`` (strain g0 -> g1) moved a node too far from the
-    affine flow, stretched a link to half the box, or produced a non-finite
-    stress."""
+    ``(tau_new, xmp_new)`` (strain g0 -> g1) gave a non-finite position or
+    stress, or (``bounds``) moved a node too far from the affine flow or
+    stretched a link to half the box."""
     step = sim.step_count
     if not (np.all(np.isfinite(tau_new)) and np.all(np.isfinite(xmp_new))):
         bad = ~(np.isfinite(tau_new).all(axis=(1, 2)) & np.isfinite(xmp_new).all(axis=1))
         raise FibreBlowUp(step, t0, int(np.flatnonzero(bad)[0]), "non-finite position")
+    if not bounds:
+        _check_stress(step, t0, fibre_stress, other)
+        return
     chi = sim.disc.chi
     move = np.empty(tau_new.shape[0])
     _nonaffine_moves(sim.tau, sim.xmp, tau_new, xmp_new, chi, g1 - g0, move)
@@ -93,6 +97,10 @@ def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other) -> 
             raise FibreBlowUp(step, t0, int(lk.fibres[k, 0]),
                               f"link {k} stretched to {length[k]:.3g} >= box/2 "
                               f"({0.5 * sim.box:.3g}): the step diverges; reduce dt")
+    _check_stress(step, t0, fibre_stress, other)
+
+
+def _check_stress(step, t0, fibre_stress, other) -> None:
     if not (np.all(np.isfinite(fibre_stress)) and np.all(np.isfinite(other))):
         bad = ~np.isfinite(fibre_stress).all(axis=(1, 2, 3))
         f = int(np.flatnonzero(bad)[0]) if bad.any() else -1

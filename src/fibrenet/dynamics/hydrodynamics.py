@@ -32,7 +32,10 @@ previous step's velocity, or its extrapolation from the last two; each
 iteration: one local step from the same state, the local step's own PCG
 preconditioned by the per-fibre blocks, and one Ewald sum).  The step is
 then taken with the converged velocity.  Links, contacts and bending stay
-implicit as in the local step.  The GMRES inner products run in a fixed
+implicit as in the local step.  The divergence guard of the local step
+(`Simulation.max_step_displacement`) judges the accepted step only, not
+GMRES's trial evaluations, whose velocities can be far from the answer.
+The GMRES inner products run in a fixed
 order (a sequential numba loop), the Ewald sum is thread-count independent,
 so the coupled step is bitwise the same on any number of threads.
 """
@@ -69,11 +72,14 @@ class Hydrodynamics:
         GMRES iterations per step; more stops the run with an error.
     start : {"previous", "extrapolated"}
         The GMRES start of a step: the previous step's coupled velocity u_I^n,
-        or its linear extrapolation ``2 u_I^n - u_I^(n-1)`` (u_I^n while
-        there is no earlier solved velocity: the first two steps, or after
-        a restore from a state without one).  The start changes where GMRES
-        begins, not what it solves; a step whose start already meets
-        ``rtol`` costs one local step and one Ewald sum.
+        or its linear extrapolation ``2 u_I^n - u_I^(n-1)``.  The
+        extrapolation is used only where the history is smooth,
+        ``|u_I^n - u_I^(n-1)| <= |u_I^n|``, and u_I^n otherwise: where
+        there is no earlier solved velocity (the first two steps, or after
+        a restore from a state without one), and after an event in which
+        the velocity jumped (two fibres passing through each other).  The
+        start changes where GMRES begins, not what it solves; a step whose
+        start already meets ``rtol`` costs one local step and one Ewald sum.
     radius : float, optional
         Radius of the RPY blobs of the inter-fibre sum; default twice the
         fibre radius (docs/decisions.md D31).  With blobs of the fibre
@@ -129,7 +135,8 @@ class HydrodynamicStep:
     ``step`` then calls this one's; ``step()`` returns what
     `Simulation.local_step` returns.
     Counters: ``gmres_iterations``, ``local_steps`` (all local steps,
-    trials included), ``steps``, ``ewald_seconds``, ``local_seconds``;
+    trials included), ``steps``, ``extrapolated_starts`` (steps started from
+    the extrapolated velocity), ``ewald_seconds``, ``local_seconds``;
     ``last_residual``, ``last_induced`` (the coupled velocity u_I at the
     nodes, (n_fibres, N + 1, 3)) and ``last_hessenberg``.
     """
@@ -164,6 +171,7 @@ class HydrodynamicStep:
         self.gmres_iterations = 0
         self.local_steps = 0
         self.steps = 0
+        self.extrapolated_starts = 0
         self.last_residual = 0.0
         self.last_induced = self._u
         #: wall seconds in Ewald sums and in local steps (trials included)
@@ -231,24 +239,40 @@ class HydrodynamicStep:
         g_a = sim.flow.strain(t_a)
         shape = self._u.shape
 
-        def local_step(u):
+        def local_step(u, trial=True):
             sim.set_state(state)
             sim.min_steric_distance = min_dist
             sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
             self.local_steps += 1
             t0 = _time.perf_counter()
-            self._out = sim.local_step()
+            self._out = sim.local_step(trial=trial)
             self.local_seconds += _time.perf_counter() - t0
 
-        def T(u):
-            local_step(u)
+        def T(u, trial=True):
+            local_step(u, trial)
             return self.induced_velocity(X_a, self._total_force(), g_a).ravel()
 
+        x0 = self._u.ravel().copy()
         if self.options.start == "extrapolated" and self._u_prev is not None:
-            x0 = (2.0 * self._u - self._u_prev).ravel()
-        else:
-            x0 = self._u.ravel().copy()
-        Tx0 = T(x0)
+            d = (self._u - self._u_prev).ravel()
+            # extrapolate only a smooth history: a velocity that changed by
+            # more than its own size in the last step (an event, such as two
+            # fibres passing through each other) predicts nothing
+            if _dot(d, d) <= _dot(x0, x0):
+                x0 += d
+                self.extrapolated_starts += 1
+        # GMRES's evaluations are not steps: the divergence guard judges only
+        # the step it accepts.  The start is often accepted as it is, so it is
+        # evaluated as a step, and again as a trial only if the guard stops it
+        try:
+            Tx0 = T(x0, trial=False)
+        except FibreBlowUp:
+            Tx0 = T(x0)
+            if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:
+                # the start is the step, and the guard stops it
+                sim.set_state(state)
+                sim.extra_velocity = None
+                raise
         r0 = Tx0 - x0
         scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
         beta = math.sqrt(_dot(r0, r0))
@@ -310,7 +334,11 @@ class HydrodynamicStep:
                               f"the hydrodynamic GMRES did not converge in {m} iterations "
                               f"(relative residual {self.last_residual:.2e}, rtol "
                               f"{opts.rtol:g})")
-        local_step(x)
+        try:
+            local_step(x, trial=False)
+        except FibreBlowUp:
+            sim.extra_velocity = None
+            raise
         return self._finish(x.reshape(shape))
 
     def _finish(self, u):

@@ -442,9 +442,14 @@ class Simulation:
             return self.hydrodynamics.step()
         return self.local_step()
 
-    def local_step(self) -> tuple[np.ndarray, np.ndarray]:
+    def local_step(self, trial: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Advance one time step with each fibre's own mobility (plus
         `extra_velocity`, if set).
+
+        ``trial``: an evaluation inside an outer solve (the GMRES of
+        `fibrenet.dynamics.hydrodynamics`), not a step of the run: only a
+        failed solve or a non-finite result raises, not the divergence
+        bounds, which apply to the step the outer solve accepts.
 
         Returns the per-fibre stress contributions (n_fibres, 2, 3, 3)
         (constraint, bending; already divided by the volume) and the stress
@@ -459,14 +464,14 @@ class Simulation:
         saved = (self._alpha.copy(), self.last_forces.copy(), self._tension.copy(),
                  self.solver.counters(), self.min_steric_distance, self._last_ext)
         try:
-            return self._step()
+            return self._step(trial)
         except FibreBlowUp:
             a, lf, tn, counters, self.min_steric_distance, self._last_ext = saved
             self._alpha[:], self.last_forces[:], self._tension[:] = a, lf, tn
             self.solver.restore_counters(counters)
             raise
 
-    def _step(self) -> tuple[np.ndarray, np.ndarray]:
+    def _step(self, trial: bool = False) -> tuple[np.ndarray, np.ndarray]:
         d = self.disc
         t0 = self.time
         # time from the step count, not by accumulating dt (no drift: t = 2.0
@@ -582,7 +587,7 @@ class Simulation:
             if self._n_links and not implicit:
                 other[:, 0] = link_stress
         check_divergence(self, self._tau_new, self._xmp_new, t0, g0, self.flow.strain(t1),
-                         self._fibre_stress, other)
+                         self._fibre_stress, other, bounds=not trial)
         if SCHEMES[self.time_scheme].history:
             if self._tau_prev is None:
                 self._tau_prev, self._xmp_prev = self.tau.copy(), self.xmp.copy()
