@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from fibrenet.core.ewald import (_series_coefficients, _wave_ab, _wave_ab_many, _wave_table,
-                                 ewald_parameters, ewald_rpy_velocities, rpy_tensor)
+from fibrenet.core.ewald import (EwaldOperator, _series_coefficients, _wave_ab, _wave_ab_many,
+                                 _wave_table, ewald_parameters, ewald_rpy_velocities, rpy_tensor)
 from naive import (HASIMOTO_SC, hasimoto_split, rpy_free, rpy_free_sum, rpy_lattice_sum,
                    wave_real_space)
 
@@ -308,7 +308,8 @@ def test_mobility_matrix_is_symmetric_positive_semidefinite(strain):
 
 def test_thread_count_independence():
     """Bitwise the same velocities on 1 and 2 numba threads (each target sums
-    its own sources in a fixed order; FINUFFT runs on one thread)."""
+    its own sources in a fixed order; FINUFFT runs on one thread), directly
+    and from an `EwaldOperator`'s written-out pairs."""
     import numba
 
     a = 0.025
@@ -321,10 +322,39 @@ def test_thread_count_independence():
     try:
         for t in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
             numba.set_num_threads(t)
-            out.append(velocities(P, F, strain=0.3, radius=a, groups=groups))
+            op = EwaldOperator(P, box=1.0, strain=0.3, radius=a, viscosity=MU, groups=groups)
+            out.append((velocities(P, F, strain=0.3, radius=a, groups=groups), op.apply(F)))
     finally:
         numba.set_num_threads(n0)
-    assert np.array_equal(out[0], out[1])
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+
+
+@pytest.mark.parametrize("strain", [0.0, 0.37])
+def test_operator_applies_the_same_sum(strain):
+    """An `EwaldOperator` set up once gives, for any forces, the velocities of
+    `ewald_rpy_velocities`: the same terms in the same order, so equal up to
+    the compiler's freedom to fuse a multiply-add in one kernel and not the
+    other, a few ulps of each of about 100 terms per target: within 1e-13 of
+    the largest velocity (equal bit for bit here).  Its near-field pairs are
+    written out unless they exceed ``max_pair_bytes``."""
+    a = 0.02
+    rng = np.random.default_rng(5)
+    P = rng.uniform(0, 1, (400, 3))
+    groups = np.arange(400) // 8
+    kw = dict(box=1.0, strain=strain, radius=a, viscosity=MU, tol=1e-6, groups=groups)
+    ops = [EwaldOperator(P, **kw), EwaldOperator(P, **kw, max_pair_bytes=0),
+           EwaldOperator(P, **kw, max_pair_bytes=100)]
+    assert ops[0].n_pairs > 400 and ops[1].n_pairs == ops[2].n_pairs == 0
+    for _ in range(3):
+        F = rng.standard_normal(P.shape)
+        ref = ewald_rpy_velocities(P, F, **kw)
+        for op in ops:
+            u = op.apply(F)
+            assert np.abs(u - ref).max() <= 1e-13 * np.abs(ref).max()
+    with pytest.raises(ValueError, match="forces"):
+        ops[0].apply(np.ones((3, 3)))
+    with pytest.raises(ValueError, match="max_pair_bytes"):
+        EwaldOperator(P, **kw, max_pair_bytes=-1)
 
 
 def test_bad_input():

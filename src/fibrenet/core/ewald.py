@@ -83,7 +83,8 @@ from numba import njit, prange
 
 from .periodic import cell_list, check_box, check_strain, neighbour_cell, reduce_strain
 
-__all__ = ["EwaldParameters", "ewald_parameters", "ewald_rpy_velocities", "rpy_tensor"]
+__all__ = ["EwaldOperator", "EwaldParameters", "ewald_parameters", "ewald_rpy_velocities",
+           "rpy_tensor"]
 
 _SQPI = math.sqrt(math.pi)
 _PI15 = math.pi * _SQPI
@@ -302,6 +303,97 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cu
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
+def _near_pairs(W, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cut, inv_h, TA, TB,
+                inv_mu, ptr, src, coef):
+    """The pairs of `_near_field`, written out: ``ptr`` (n + 1) holds the
+    prefix sums of `_near_count`, and target i's pairs fill
+    ``src[ptr[i]:ptr[i + 1]]`` (source) and the rows of ``coef`` (ca, cb,
+    dx, dy, dz), in `_near_field`'s order and arithmetic."""
+    rc2 = r_cut * r_cut
+    for i in prange(W.shape[0]):
+        c = cell_of[i]
+        c2 = c % nc2
+        c1 = (c // nc2) % nc1
+        c0 = c // (nc1 * nc2)
+        k = ptr[i]
+        for o0 in range(-1, 2):
+            t0, i0 = neighbour_cell(c0 + o0, nc0)
+            for o1 in range(-1, 2):
+                t1, i1 = neighbour_cell(c1 + o1, nc1)
+                for o2 in range(-1, 2):
+                    t2, i2 = neighbour_cell(c2 + o2, nc2)
+                    cn = (t0 * nc1 + t1) * nc2 + t2
+                    for idx in range(start[cn], start[cn + 1]):
+                        j = order[idx]
+                        dy = W[i, 1] - (W[j, 1] + box * i1)
+                        dx = W[i, 0] - (W[j, 0] + box * i0) + g * dy
+                        dz = W[i, 2] - (W[j, 2] + box * i2)
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if r2 >= rc2:
+                            continue
+                        r = math.sqrt(r2)
+                        am, bm = _rpy_ab(r, a)
+                        aw, bw = _table_ab(r, inv_h, TA, TB)
+                        src[k] = j
+                        coef[k, 0] = (am - aw) * inv_mu
+                        coef[k, 1] = (bm - bw) * inv_mu
+                        coef[k, 2] = dx
+                        coef[k, 3] = dy
+                        coef[k, 4] = dz
+                        k += 1
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _near_count(W, nc0, nc1, nc2, cell_of, start, order, box, g, r_cut, count):
+    """count[i]: the pairs of target i within r_c (`_near_field`'s loop)."""
+    rc2 = r_cut * r_cut
+    for i in prange(W.shape[0]):
+        c = cell_of[i]
+        c2 = c % nc2
+        c1 = (c // nc2) % nc1
+        c0 = c // (nc1 * nc2)
+        m = 0
+        for o0 in range(-1, 2):
+            t0, i0 = neighbour_cell(c0 + o0, nc0)
+            for o1 in range(-1, 2):
+                t1, i1 = neighbour_cell(c1 + o1, nc1)
+                for o2 in range(-1, 2):
+                    t2, i2 = neighbour_cell(c2 + o2, nc2)
+                    cn = (t0 * nc1 + t1) * nc2 + t2
+                    for idx in range(start[cn], start[cn + 1]):
+                        j = order[idx]
+                        dy = W[i, 1] - (W[j, 1] + box * i1)
+                        dx = W[i, 0] - (W[j, 0] + box * i0) + g * dy
+                        dz = W[i, 2] - (W[j, 2] + box * i2)
+                        if dx * dx + dy * dy + dz * dz < rc2:
+                            m += 1
+        count[i] = m
+
+
+@njit(parallel=True, cache=True, error_model="numpy", nogil=True)
+def _near_apply(ptr, src, coef, forces, out):
+    """out[i] += the near field of the written-out pairs (`_near_pairs`):
+    `_near_field`'s sums, term by term in the same order."""
+    for i in prange(ptr.shape[0] - 1):
+        ux = 0.0
+        uy = 0.0
+        uz = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = src[k]
+            ca = coef[k, 0]
+            dx = coef[k, 2]
+            dy = coef[k, 3]
+            dz = coef[k, 4]
+            rf = coef[k, 1] * (dx * forces[j, 0] + dy * forces[j, 1] + dz * forces[j, 2])
+            ux += ca * forces[j, 0] + rf * dx
+            uy += ca * forces[j, 1] + rf * dy
+            uz += ca * forces[j, 2] + rf * dz
+        out[i, 0] += ux
+        out[i, 1] += uy
+        out[i, 2] += uz
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
 def _subtract_own_group(points, forces, members, group_start, group_of, a, inv_mu, out):
     """out[i] -= sum over j of i's group (i included) of M_RPY(x_i - x_j) f_j,
     separations as given (unwrapped)."""
@@ -496,27 +588,46 @@ def _as_points(a, name, n=None):
     return np.ascontiguousarray(arr)
 
 
+class _FarField:
+    """The wave part at fixed points (W: wrapped deforming coordinates) and
+    strain: FINUFFT plans with the points set, and the Fourier multiplier,
+    for any number of force vectors (`apply`)."""
+
+    def __init__(self, W, box, g, a, xi, n_modes, eps, inv_mu):
+        theta = (2.0 * math.pi / box) * W - math.pi
+        x, y, z = (np.ascontiguousarray(theta[:, d]) for d in range(3))
+        self._spread = finufft.Plan(1, (n_modes,) * 3, n_trans=3, eps=eps, isign=-1,
+                                    nthreads=1)
+        self._spread.setpts(x, y, z)
+        self._interp = finufft.Plan(2, (n_modes,) * 3, n_trans=3, eps=eps, isign=1,
+                                    nthreads=1)
+        self._interp.setpts(x, y, z)
+        m = np.arange(-(n_modes // 2), n_modes - n_modes // 2, dtype=np.float64)
+        q = 2.0 * math.pi / box
+        k1 = q * m[:, None, None]
+        k2 = q * (m[None, :, None] - g * m[:, None, None])
+        k3 = q * m[None, None, :]
+        ksq = k1 * k1 + k2 * k2 + k3 * k3
+        centre = (n_modes // 2,) * 3
+        ksq[centre] = 1.0
+        fac = (np.sinc(np.sqrt(ksq) * (a / math.pi)) ** 2 * (1.0 + ksq / (4 * xi * xi))
+               * np.exp(-ksq / (4 * xi * xi)) * (inv_mu / box ** 3) / ksq)
+        fac[centre] = 0.0
+        self._k = (k1, k2, k3, ksq, fac)
+
+    def apply(self, forces):
+        k1, k2, k3, ksq, fac = self._k
+        c = np.ascontiguousarray(forces.T, dtype=np.complex128)
+        F = self._spread.execute(c)
+        kf = (k1 * F[0] + k2 * F[1] + k3 * F[2]) / ksq
+        U = np.stack([fac * (F[0] - k1 * kf), fac * (F[1] - k2 * kf), fac * (F[2] - k3 * kf)])
+        u = self._interp.execute(U)
+        return np.ascontiguousarray(u.real.T)
+
+
 def _far_field(W, forces, box, g, a, xi, n_modes, eps, inv_mu):
     """Velocities of the wave part at the points (W: wrapped deforming coordinates)."""
-    theta = (2.0 * math.pi / box) * W - math.pi
-    x, y, z = (np.ascontiguousarray(theta[:, d]) for d in range(3))
-    c = np.ascontiguousarray(forces.T, dtype=np.complex128)
-    F = finufft.nufft3d1(x, y, z, c, (n_modes,) * 3, eps=eps, isign=-1, nthreads=1)
-    m = np.arange(-(n_modes // 2), n_modes - n_modes // 2, dtype=np.float64)
-    q = 2.0 * math.pi / box
-    k1 = q * m[:, None, None]
-    k2 = q * (m[None, :, None] - g * m[:, None, None])
-    k3 = q * m[None, None, :]
-    ksq = k1 * k1 + k2 * k2 + k3 * k3
-    centre = (n_modes // 2,) * 3
-    ksq[centre] = 1.0
-    fac = (np.sinc(np.sqrt(ksq) * (a / math.pi)) ** 2 * (1.0 + ksq / (4 * xi * xi))
-           * np.exp(-ksq / (4 * xi * xi)) * (inv_mu / box ** 3) / ksq)
-    fac[centre] = 0.0
-    kf = (k1 * F[0] + k2 * F[1] + k3 * F[2]) / ksq
-    U = np.stack([fac * (F[0] - k1 * kf), fac * (F[1] - k2 * kf), fac * (F[2] - k3 * kf)])
-    u = finufft.nufft3d2(x, y, z, U, eps=eps, isign=1, nthreads=1)
-    return np.ascontiguousarray(u.real.T)
+    return _FarField(W, box, g, a, xi, n_modes, eps, inv_mu).apply(forces)
 
 
 # ---------------------------------------------------------------------------
@@ -574,41 +685,107 @@ def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: f
     ndarray, float64, shape (n, 3)
     """
     pts = _as_points(points, "points")
-    n = pts.shape[0]
-    frc = _as_points(forces, "forces", n)
-    mu = _check_positive(viscosity, "viscosity")
-    par = ewald_parameters(n, box=box, strain=strain, radius=radius, tol=tol, split=split)
-    box = float(box)
-    a = float(radius)
-    g = reduce_strain(float(strain))
-    if groups is not None:
-        grp = np.asarray(groups)
-        if grp.shape != (n,) or grp.dtype.kind not in "iu":
-            raise ValueError(f"groups must be integers of shape ({n},), "
-                             f"got {grp.dtype} {grp.shape}")
-    inv_h, TA, TB = _wave_table(a, par.xi, par.r_cut)
-    W, _, nc0, nc1, nc2, cell_of, start, order = cell_list(pts, box, g, par.r_cut,
-                                                            max(27, 4 * n))
-    # the near field (numba threads, without the GIL) runs beside the far
-    # field (single-threaded NUFFTs) when there is more than one thread; each
-    # writes its own array, and out = far + near is the same sum either way
-    near = np.zeros_like(W)
-    near_args = (W, frc, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.r_cut,
-                 inv_h, TA, TB, 1.0 / mu, near)
-    if numba.get_num_threads() > 1:
-        worker = _Worker(_near_field, near_args)
-        worker.start()
-        far = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
-        worker.finish()
-    else:
-        far = _far_field(W, frc, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
-        _near_field(*near_args)
-    out = far + near
-    if groups is not None:
-        labels, group_of = np.unique(grp, return_inverse=True)
-        members = np.argsort(group_of, kind="stable").astype(np.int64)
-        group_start = np.zeros(labels.size + 1, dtype=np.int64)
-        np.cumsum(np.bincount(group_of, minlength=labels.size), out=group_start[1:])
-        _subtract_own_group(pts, frc, members, group_start, group_of.astype(np.int64), a,
-                            1.0 / mu, out)
-    return out
+    frc = _as_points(forces, "forces", pts.shape[0])
+    return EwaldOperator(pts, box=box, strain=strain, radius=radius, viscosity=viscosity,
+                         tol=tol, split=split, groups=groups, max_pair_bytes=0).apply(frc)
+
+
+#: the largest near-field pair list an `EwaldOperator` writes out (bytes, 48
+#: per pair: about 30 MB for the 6000 blobs of 300 fibres at the default xi)
+MAX_PAIR_BYTES = 512 * 2 ** 20
+
+
+class EwaldOperator:
+    """`ewald_rpy_velocities` at fixed points and strain, as a linear map of
+    the forces applied any number of times (`apply`).
+
+    The set-up is done once: the cell list, the FINUFFT plans with the points
+    set and the Fourier multiplier, and the near-field pairs written out
+    with their tensor coefficients (if they fit in ``max_pair_bytes``;
+    otherwise the near field is evaluated anew at each apply).  Each `apply`
+    then costs the two NUFFTs and one pass over the pairs.  The result is
+    bitwise that of `ewald_rpy_velocities` with the same arguments: the same
+    terms, summed in the same order.
+
+    Parameters
+    ----------
+    points, box, strain, radius, viscosity, tol, split, groups
+        As for `ewald_rpy_velocities`.
+    max_pair_bytes : int
+        Memory for the written-out near-field pairs (default
+        `MAX_PAIR_BYTES`); 0 never writes them out.
+    """
+
+    def __init__(self, points, *, box: float, strain: float, radius: float,
+                 viscosity: float, tol: float = 1e-6, split: float | None = None,
+                 groups=None, max_pair_bytes: int = MAX_PAIR_BYTES):
+        pts = _as_points(points, "points")
+        n = pts.shape[0]
+        mu = _check_positive(viscosity, "viscosity")
+        par = ewald_parameters(n, box=box, strain=strain, radius=radius, tol=tol, split=split)
+        if isinstance(max_pair_bytes, bool) or not isinstance(max_pair_bytes, (int, np.integer)) \
+                or max_pair_bytes < 0:
+            raise ValueError(f"max_pair_bytes must be an integer >= 0, got {max_pair_bytes!r}")
+        box = float(box)
+        a = float(radius)
+        g = reduce_strain(float(strain))
+        self.n_points = n
+        self.parameters = par
+        self._group = None
+        if groups is not None:
+            grp = np.asarray(groups)
+            if grp.shape != (n,) or grp.dtype.kind not in "iu":
+                raise ValueError(f"groups must be integers of shape ({n},), "
+                                 f"got {grp.dtype} {grp.shape}")
+            labels, group_of = np.unique(grp, return_inverse=True)
+            members = np.argsort(group_of, kind="stable").astype(np.int64)
+            group_start = np.zeros(labels.size + 1, dtype=np.int64)
+            np.cumsum(np.bincount(group_of, minlength=labels.size), out=group_start[1:])
+            self._group = (pts, members, group_start, group_of.astype(np.int64), a, 1.0 / mu)
+        inv_h, TA, TB = _wave_table(a, par.xi, par.r_cut)
+        W, _, nc0, nc1, nc2, cell_of, start, order = cell_list(pts, box, g, par.r_cut,
+                                                                max(27, 4 * n))
+        self._W = W
+        self._far = _FarField(W, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
+        cells = (nc0, nc1, nc2, cell_of, start, order, box, g)
+        self._pairs = None
+        if max_pair_bytes > 0:
+            count = np.empty(n, dtype=np.int64)
+            _near_count(W, *cells, par.r_cut, count)
+            n_pairs = int(count.sum())
+            if 48 * n_pairs <= max_pair_bytes:
+                ptr = np.zeros(n + 1, dtype=np.int64)
+                np.cumsum(count, out=ptr[1:])
+                src = np.empty(n_pairs, dtype=np.int64)
+                coef = np.empty((n_pairs, 5))
+                _near_pairs(W, *cells, a, par.r_cut, inv_h, TA, TB, 1.0 / mu, ptr, src, coef)
+                self._pairs = (ptr, src, coef)
+        self._direct = (W, *cells, a, par.r_cut, inv_h, TA, TB, 1.0 / mu)
+        #: near-field pairs written out (0: evaluated at each apply)
+        self.n_pairs = 0 if self._pairs is None else int(self._pairs[1].size)
+
+    def apply(self, forces) -> np.ndarray:
+        """Velocities (n, 3) of the blobs under ``forces`` (n, 3)."""
+        frc = _as_points(forces, "forces", self.n_points)
+        # the near field (numba threads, without the GIL) runs beside the far
+        # field (single-threaded NUFFTs) when there is more than one thread;
+        # each writes its own array, and out = far + near is the same sum
+        near = np.zeros_like(self._W)
+        if self._pairs is not None:
+            fn, args = _near_apply, (*self._pairs, frc, near)
+        else:
+            d = self._direct
+            fn, args = _near_field, (d[0], frc, *d[1:], near)
+        if numba.get_num_threads() > 1:
+            worker = _Worker(fn, args)
+            worker.start()
+            far = self._far.apply(frc)
+            worker.finish()
+        else:
+            far = self._far.apply(frc)
+            fn(*args)
+        out = far + near
+        if self._group is not None:
+            pts, members, group_start, group_of, a, inv_mu = self._group
+            _subtract_own_group(pts, frc, members, group_start, group_of, a, inv_mu, out)
+        return out

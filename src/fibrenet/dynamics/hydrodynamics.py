@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..core.ewald import ewald_rpy_velocities
+from ..core.ewald import MAX_PAIR_BYTES, EwaldOperator
 from .options import FibreBlowUp
 
 __all__ = ["Hydrodynamics", "HydrodynamicStep"]
@@ -172,6 +172,7 @@ class HydrodynamicStep:
         self.local_steps = 0
         self.steps = 0
         self.extrapolated_starts = 0
+        self._last_iterations = 0
         self.last_residual = 0.0
         self.last_induced = self._u
         #: wall seconds in Ewald sums and in local steps (trials included)
@@ -214,16 +215,28 @@ class HydrodynamicStep:
     def induced_velocity(self, X, F, strain: float) -> np.ndarray:
         """u_I at the nodes (n_fibres, N + 1, 3) for nodal forces ``F`` on the
         fibres at node positions ``X`` and Lees-Edwards strain ``strain``."""
+        return self._apply(self.operator(X, strain, write_pairs=False), F)
+
+    def operator(self, X, strain: float, write_pairs: bool = True) -> EwaldOperator:
+        """The Ewald sum of `induced_velocity` at node positions ``X`` and
+        strain ``strain``, set up for repeated forces (`core.ewald.EwaldOperator`;
+        ``write_pairs``: its near-field pairs written out)."""
         sim = self.sim
         X_up = np.einsum("qj,fjc->fqc", self._interp, X)
+        t0 = _time.perf_counter()
+        op = EwaldOperator(X_up.reshape(-1, 3), box=sim.box, strain=strain,
+                           radius=self._radius, viscosity=sim.mobility.viscosity,
+                           tol=self.options.tol, groups=self._groups,
+                           max_pair_bytes=MAX_PAIR_BYTES if write_pairs else 0)
+        self.ewald_seconds += _time.perf_counter() - t0
+        return op
+
+    def _apply(self, op, F) -> np.ndarray:
         F_up = np.einsum("qj,fjc->fqc", self._spread, F)
         t0 = _time.perf_counter()
-        u = ewald_rpy_velocities(X_up.reshape(-1, 3), F_up.reshape(-1, 3), box=sim.box,
-                                 strain=strain, radius=self._radius,
-                                 viscosity=sim.mobility.viscosity, tol=self.options.tol,
-                                 groups=self._groups)
+        u = op.apply(F_up.reshape(-1, 3))
         self.ewald_seconds += _time.perf_counter() - t0
-        return np.einsum("jq,fqc->fjc", self._fit, u.reshape(X_up.shape))
+        return np.einsum("jq,fqc->fjc", self._fit, u.reshape(F_up.shape))
 
     def _total_force(self) -> np.ndarray:
         sim = self.sim
@@ -248,9 +261,15 @@ class HydrodynamicStep:
             self._out = sim.local_step(trial=trial)
             self.local_seconds += _time.perf_counter() - t0
 
+        # one Ewald set-up per step (the points and strain are the step's
+        # assembly configuration); its near-field pairs are written out when
+        # the last step needed two or more GMRES iterations, since writing
+        # them costs about two direct sums of the near field
+        op = self.operator(X_a, g_a, write_pairs=self._last_iterations >= 2)
+
         def T(u, trial=True):
             local_step(u, trial)
-            return self.induced_velocity(X_a, self._total_force(), g_a).ravel()
+            return self._apply(op, self._total_force()).ravel()
 
         x0 = self._u.ravel().copy()
         if self.options.start == "extrapolated" and self._u_prev is not None:
@@ -279,7 +298,7 @@ class HydrodynamicStep:
         self.last_residual = beta / scale
         if beta <= opts.rtol * scale:
             # the trial from the previous velocity is the step: keep it
-            return self._finish(x0.reshape(shape))
+            return self._finish(x0.reshape(shape), 0)
         m = opts.max_iter
         n = x0.size
         Q = np.empty((m + 1, n))
@@ -339,10 +358,12 @@ class HydrodynamicStep:
         except FibreBlowUp:
             sim.extra_velocity = None
             raise
-        return self._finish(x.reshape(shape))
+        return self._finish(x.reshape(shape), k_done)
 
-    def _finish(self, u):
-        """The last local step was taken with ``u``: it is the step."""
+    def _finish(self, u, iterations):
+        """The last local step was taken with ``u`` after ``iterations`` GMRES
+        iterations: it is the step."""
+        self._last_iterations = iterations
         # the start of the first step (u_I = 0, not a solution) is no history
         self._u_prev = (self._u if self.options.start == "extrapolated" and np.any(self._u)
                         else None)
