@@ -258,12 +258,25 @@ def _table_ab(r, inv_h, TA, TB):
     return x * a1 - a2 + TA[i, 0], x * b1 - b2 + TB[i, 0]
 
 
+#: what a pass of `_near_field` does
+_NEAR_SUM, _NEAR_COUNT, _NEAR_WRITE = 0, 1, 2
+
+
 @njit(parallel=True, cache=True, error_model="numpy", nogil=True)
 def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cut,
-                inv_h, TA, TB, inv_mu, out):
-    """out[i] += sum over sources and images within r_c of (M - w) f (cell list of
-    `periodic.cell_list`, the full 27-cell stencil per target; w from the table
-    of `_wave_table`)."""
+                inv_h, TA, TB, inv_mu, out, mode, index, src, coef):
+    """The near field over sources and images within r_c (cell list of
+    `periodic.cell_list`, the full 27-cell stencil per target; w from the
+    table of `_wave_table`), in one of three passes over the same pairs:
+
+    - ``_NEAR_SUM``: out[i] += sum of (M - w) f;
+    - ``_NEAR_COUNT``: index[i] = the number of pairs of target i;
+    - ``_NEAR_WRITE``: target i's pairs written from ``index[i]`` on, the
+      source into ``src`` and (ca, cb, dx, dy, dz) into the rows of
+      ``coef``, so that `_near_apply` repeats the sum term by term.
+
+    ``forces`` and ``out`` are read only by the sum, ``index``, ``src`` and
+    ``coef`` only by the other two passes."""
     rc2 = r_cut * r_cut
     for i in prange(W.shape[0]):
         c = cell_of[i]
@@ -273,6 +286,7 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cu
         ux = 0.0
         uy = 0.0
         uz = 0.0
+        k = index[i] if mode == _NEAR_WRITE else 0
         for o0 in range(-1, 2):
             t0, i0 = neighbour_cell(c0 + o0, nc0)
             for o1 in range(-1, 2):
@@ -287,93 +301,40 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cu
                         dz = W[i, 2] - (W[j, 2] + box * i2)
                         r2 = dx * dx + dy * dy + dz * dz
                         if r2 >= rc2:
+                            continue
+                        if mode == _NEAR_COUNT:
+                            k += 1
                             continue
                         r = math.sqrt(r2)
                         am, bm = _rpy_ab(r, a)
                         aw, bw = _table_ab(r, inv_h, TA, TB)
                         ca = (am - aw) * inv_mu
                         cb = (bm - bw) * inv_mu
+                        if mode == _NEAR_WRITE:
+                            src[k] = j
+                            coef[k, 0] = ca
+                            coef[k, 1] = cb
+                            coef[k, 2] = dx
+                            coef[k, 3] = dy
+                            coef[k, 4] = dz
+                            k += 1
+                            continue
                         rf = cb * (dx * forces[j, 0] + dy * forces[j, 1] + dz * forces[j, 2])
                         ux += ca * forces[j, 0] + rf * dx
                         uy += ca * forces[j, 1] + rf * dy
                         uz += ca * forces[j, 2] + rf * dz
-        out[i, 0] += ux
-        out[i, 1] += uy
-        out[i, 2] += uz
-
-
-@njit(parallel=True, cache=True, error_model="numpy")
-def _near_pairs(W, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cut, inv_h, TA, TB,
-                inv_mu, ptr, src, coef):
-    """The pairs of `_near_field`, written out: ``ptr`` (n + 1) holds the
-    prefix sums of `_near_count`, and target i's pairs fill
-    ``src[ptr[i]:ptr[i + 1]]`` (source) and the rows of ``coef`` (ca, cb,
-    dx, dy, dz), in `_near_field`'s order and arithmetic."""
-    rc2 = r_cut * r_cut
-    for i in prange(W.shape[0]):
-        c = cell_of[i]
-        c2 = c % nc2
-        c1 = (c // nc2) % nc1
-        c0 = c // (nc1 * nc2)
-        k = ptr[i]
-        for o0 in range(-1, 2):
-            t0, i0 = neighbour_cell(c0 + o0, nc0)
-            for o1 in range(-1, 2):
-                t1, i1 = neighbour_cell(c1 + o1, nc1)
-                for o2 in range(-1, 2):
-                    t2, i2 = neighbour_cell(c2 + o2, nc2)
-                    cn = (t0 * nc1 + t1) * nc2 + t2
-                    for idx in range(start[cn], start[cn + 1]):
-                        j = order[idx]
-                        dy = W[i, 1] - (W[j, 1] + box * i1)
-                        dx = W[i, 0] - (W[j, 0] + box * i0) + g * dy
-                        dz = W[i, 2] - (W[j, 2] + box * i2)
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if r2 >= rc2:
-                            continue
-                        r = math.sqrt(r2)
-                        am, bm = _rpy_ab(r, a)
-                        aw, bw = _table_ab(r, inv_h, TA, TB)
-                        src[k] = j
-                        coef[k, 0] = (am - aw) * inv_mu
-                        coef[k, 1] = (bm - bw) * inv_mu
-                        coef[k, 2] = dx
-                        coef[k, 3] = dy
-                        coef[k, 4] = dz
-                        k += 1
-
-
-@njit(parallel=True, cache=True, error_model="numpy")
-def _near_count(W, nc0, nc1, nc2, cell_of, start, order, box, g, r_cut, count):
-    """count[i]: the pairs of target i within r_c (`_near_field`'s loop)."""
-    rc2 = r_cut * r_cut
-    for i in prange(W.shape[0]):
-        c = cell_of[i]
-        c2 = c % nc2
-        c1 = (c // nc2) % nc1
-        c0 = c // (nc1 * nc2)
-        m = 0
-        for o0 in range(-1, 2):
-            t0, i0 = neighbour_cell(c0 + o0, nc0)
-            for o1 in range(-1, 2):
-                t1, i1 = neighbour_cell(c1 + o1, nc1)
-                for o2 in range(-1, 2):
-                    t2, i2 = neighbour_cell(c2 + o2, nc2)
-                    cn = (t0 * nc1 + t1) * nc2 + t2
-                    for idx in range(start[cn], start[cn + 1]):
-                        j = order[idx]
-                        dy = W[i, 1] - (W[j, 1] + box * i1)
-                        dx = W[i, 0] - (W[j, 0] + box * i0) + g * dy
-                        dz = W[i, 2] - (W[j, 2] + box * i2)
-                        if dx * dx + dy * dy + dz * dz < rc2:
-                            m += 1
-        count[i] = m
+        if mode == _NEAR_COUNT:
+            index[i] = k
+        elif mode == _NEAR_SUM:
+            out[i, 0] += ux
+            out[i, 1] += uy
+            out[i, 2] += uz
 
 
 @njit(parallel=True, cache=True, error_model="numpy", nogil=True)
 def _near_apply(ptr, src, coef, forces, out):
-    """out[i] += the near field of the written-out pairs (`_near_pairs`):
-    `_near_field`'s sums, term by term in the same order."""
+    """out[i] += the near field of the written-out pairs (`_near_field`'s
+    write pass): its sums, term by term in the same order."""
     for i in prange(ptr.shape[0] - 1):
         ux = 0.0
         uy = 0.0
@@ -747,20 +708,25 @@ class EwaldOperator:
                                                                 max(27, 4 * n))
         self._W = W
         self._far = _FarField(W, box, g, a, par.xi, par.n_modes, par.nufft_eps, 1.0 / mu)
-        cells = (nc0, nc1, nc2, cell_of, start, order, box, g)
+        no_int = np.zeros(1, dtype=np.int64)
+        no_coef = np.zeros((1, 5))
+        # the near field's arguments up to its pass: (W, forces, ..., out)
+        self._near = (W, nc0, nc1, nc2, cell_of, start, order, box, g, a, par.r_cut, inv_h,
+                      TA, TB, 1.0 / mu)
+        self._no_pairs = (no_int, no_int, no_coef)
         self._pairs = None
         if max_pair_bytes > 0:
             count = np.empty(n, dtype=np.int64)
-            _near_count(W, *cells, par.r_cut, count)
+            _near_field(W, no_coef, *self._near[1:], no_coef, _NEAR_COUNT, count, no_int,
+                        no_coef)
             n_pairs = int(count.sum())
             if 48 * n_pairs <= max_pair_bytes:
                 ptr = np.zeros(n + 1, dtype=np.int64)
                 np.cumsum(count, out=ptr[1:])
                 src = np.empty(n_pairs, dtype=np.int64)
                 coef = np.empty((n_pairs, 5))
-                _near_pairs(W, *cells, a, par.r_cut, inv_h, TA, TB, 1.0 / mu, ptr, src, coef)
+                _near_field(W, no_coef, *self._near[1:], no_coef, _NEAR_WRITE, ptr, src, coef)
                 self._pairs = (ptr, src, coef)
-        self._direct = (W, *cells, a, par.r_cut, inv_h, TA, TB, 1.0 / mu)
         #: near-field pairs written out (0: evaluated at each apply)
         self.n_pairs = 0 if self._pairs is None else int(self._pairs[1].size)
 
@@ -774,8 +740,8 @@ class EwaldOperator:
         if self._pairs is not None:
             fn, args = _near_apply, (*self._pairs, frc, near)
         else:
-            d = self._direct
-            fn, args = _near_field, (d[0], frc, *d[1:], near)
+            fn, args = _near_field, (self._near[0], frc, *self._near[1:], near, _NEAR_SUM,
+                                     *self._no_pairs)
         if numba.get_num_threads() > 1:
             worker = _Worker(fn, args)
             worker.start()
