@@ -586,11 +586,6 @@ class _FarField:
         return np.ascontiguousarray(u.real.T)
 
 
-def _far_field(W, forces, box, g, a, xi, n_modes, eps, inv_mu):
-    """Velocities of the wave part at the points (W: wrapped deforming coordinates)."""
-    return _FarField(W, box, g, a, xi, n_modes, eps, inv_mu).apply(forces)
-
-
 # ---------------------------------------------------------------------------
 # public API
 # ---------------------------------------------------------------------------
@@ -652,7 +647,7 @@ def ewald_rpy_velocities(points, forces, *, box: float, strain: float, radius: f
 
 
 #: the largest near-field pair list an `EwaldOperator` writes out (bytes, 48
-#: per pair: about 30 MB for the 6000 blobs of 300 fibres at the default xi)
+#: per pair: 34 MB for the 6000 blobs of the 300-fibre network at the default xi)
 MAX_PAIR_BYTES = 512 * 2 ** 20
 
 
