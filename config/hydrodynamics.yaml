@@ -30,3 +30,7 @@ shear:
   # in docs/results.md (2.2 and 5.8 GMRES iterations per step at 5% and 100%)
   hydro_rtol: 1.0e-2
   hydro_max_iter: 100
+  # the previous step's velocity as the GMRES start, as these runs were made:
+  # at this rtol it puts G''_1 at 5% about 5% low (docs/decisions.md D36);
+  # config/hydro_extrapolated.yaml layers the default start on this
+  hydro_start: previous

@@ -343,11 +343,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--hydro-radius", type=float, default=None,
                    help="radius of the blobs of the inter-fibre sum, l (default: twice the "
                         "fibre radius)")
-    s.add_argument("--hydro-start", choices=["previous", "extrapolated"], default="previous",
-                   help="GMRES start of a step: the previous step's inter-fibre velocity, or "
-                        "its linear extrapolation from the last two (closer to the answer: "
-                        "more accurate at a loose --hydro-rtol, fewer iterations at a tight "
-                        "one; docs/decisions.md D36)")
+    s.add_argument("--hydro-start", choices=["extrapolated", "previous"], default="extrapolated",
+                   help="GMRES start of a step: the linear extrapolation of the last two "
+                        "inter-fibre velocities (default), or the previous step's velocity "
+                        "(further from the answer: less accurate at a loose --hydro-rtol, more "
+                        "iterations at a tight one; docs/decisions.md D36)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "

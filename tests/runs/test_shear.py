@@ -384,15 +384,26 @@ def test_run_with_inter_fibre_hydrodynamics_resumes_bitwise(tmp_path):
 def test_late_options_at_their_default_keep_the_run_identity():
     """The digest that matches checkpoints leaves out the options added after
     runs existed while they are at their default (a run that does not use them
-    resumes its checkpoint), and changes with them otherwise."""
+    resumes its checkpoint), and changes with them otherwise.  The GMRES
+    start, whose default is not the value of the runs made before it existed,
+    is left out without the interactions, where it does nothing."""
     import hashlib
     import json
     from dataclasses import asdict, replace
     cfg = ShearConfig(bending_stiffness=[6.557], amplitude=0.05, sterics=True)
+    assert cfg.hydro_start == "extrapolated"
     old = {k: v for k, v in asdict(cfg).items()
            if k not in ("steric_linearise", "relax_dt", "hydro_start")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
+    assert replace(cfg, hydro_start="previous").digest("abc") == cfg.digest("abc")
     assert replace(cfg, steric_linearise="predicted").digest("abc") != cfg.digest("abc")
     assert replace(cfg, relax_dt=5e-4).digest("abc") != cfg.digest("abc")
-    assert replace(cfg, hydro_start="extrapolated").digest("abc") != cfg.digest("abc")
+    # with the interactions: a run made with the previous start before the
+    # option existed keeps its identity; the default start is another run
+    hi = replace(cfg, hydrodynamics=True, hydro_start="previous")
+    old = {k: v for k, v in asdict(hi).items()
+           if k not in ("steric_linearise", "relax_dt", "hydro_start")}
+    blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
+    assert hi.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
+    assert replace(hi, hydro_start="extrapolated").digest("abc") != hi.digest("abc")

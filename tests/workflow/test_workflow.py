@@ -104,7 +104,9 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     amplitudes in flow x (10 runs of 6 cycles), each with the inter-fibre
     hydrodynamics at Ewald tol 1e-3 and GMRES rtol 1e-2, into its own folder;
     the matrix's runs keep their command (no hydrodynamics options).  The
-    GMRES start is passed only when it is not the default."""
+    GMRES start is passed with the inter-fibre options: the layer keeps the
+    previous velocity (as its runs were made), a layer without a start gets
+    the default extrapolation."""
     res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
                     "--configfile", "config/hydrodynamics.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
@@ -116,14 +118,20 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     # on the network of the matrix without sterics, as that matrix's runs
     assert all("--no-sterics " in line and "--fallback-dt" not in line for line in shear)
     assert "--binding-site-width 0.0625 --window-rule two_ell --dt 2.5e-05 " in res.stdout
-    assert "--hydro-start" not in res.stdout
+    assert all("--hydro-max-iter 100 --hydro-start previous " in line for line in shear)
     layer = tmp_path / "start.yaml"
     layer.write_text("shear: {hydro_start: extrapolated}\n")
     res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
                     "--configfile", "config/hydrodynamics.yaml", str(layer))
     assert res.returncode == 0, res.stderr + res.stdout
     shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
-    assert len(shear) == 10 and all("--hydro-start extrapolated" in line for line in shear)
+    assert len(shear) == 10 and all("--hydro-start extrapolated " in line for line in shear)
+    # the matrix with the interactions switched on and no start named
+    layer.write_text("results: results/hi_default\nshear: {hydrodynamics: true}\n")
+    res = snakemake(workdir, "-n", "--printshellcmds", "runs", "--configfile", str(layer))
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 90 and all("--hydro-start extrapolated " in line for line in shear)
     matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
     assert matrix.returncode == 0, matrix.stderr + matrix.stdout
     assert "--hydro" not in matrix.stdout

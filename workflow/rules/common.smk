@@ -163,8 +163,7 @@ def shear_options(sh):
            f"--hydro-rtol {sh.get('hydro_rtol', 1e-3)} "
            f"--hydro-max-iter {sh.get('hydro_max_iter', 40)}"
            + (f" --hydro-radius {sh['hydro_radius']}" if "hydro_radius" in sh else "")
-           + (f" --hydro-start {sh['hydro_start']}"
-              if sh.get("hydro_start", "previous") != "previous" else "")
+           + f" --hydro-start {sh.get('hydro_start', 'extrapolated')}"
            if sh.get("hydrodynamics") else "")
     )
 

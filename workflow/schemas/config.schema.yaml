@@ -109,7 +109,7 @@ properties:
       hydro_rtol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-3, description: "GMRES relative residual"}
       hydro_max_iter: {type: integer, minimum: 1, default: 40}
       hydro_radius: {$ref: "#/definitions/positive_number", description: "blob radius of the inter-fibre sum (default 2a)"}
-      hydro_start: {type: string, enum: [previous, extrapolated], default: previous, description: "GMRES start of a step: the previous inter-fibre velocity or its extrapolation"}
+      hydro_start: {type: string, enum: [extrapolated, previous], default: extrapolated, description: "GMRES start of a step: the extrapolation of the last two inter-fibre velocities (more accurate at a loose hydro_rtol) or the previous one"}
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}

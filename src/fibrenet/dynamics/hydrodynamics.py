@@ -70,9 +70,14 @@ class Hydrodynamics:
         ``|T(u)|``; in (0, 1).
     max_iter : int
         GMRES iterations per step; more stops the run with an error.
-    start : {"previous", "extrapolated"}
-        The GMRES start of a step: the previous step's coupled velocity u_I^n,
-        or its linear extrapolation ``2 u_I^n - u_I^(n-1)``.  The
+    start : {"extrapolated", "previous"}
+        The GMRES start of a step: the linear extrapolation
+        ``2 u_I^n - u_I^(n-1)`` of the last two coupled velocities (the
+        default), or the previous step's u_I^n.  A step whose start already
+        meets ``rtol`` is taken with it, so at a loose ``rtol`` the start
+        sets the error: at 1e-2 and 5% strain the previous velocity puts
+        G''_1 5.5% low over a whole run, the extrapolation 0.5%
+        (docs/decisions.md D36).  The
         extrapolation is used only where the history is smooth,
         ``|u_I^n - u_I^(n-1)| <= |u_I^n|``, and u_I^n otherwise: where
         there is no earlier solved velocity (the first two steps, or after
@@ -94,7 +99,7 @@ class Hydrodynamics:
     rtol: float = 1e-3
     max_iter: int = 40
     radius: float | None = None
-    start: str = "previous"
+    start: str = "extrapolated"
 
     def __post_init__(self):
         if not (isinstance(self.tol, (int, float)) and 1e-12 <= self.tol <= 1e-1):

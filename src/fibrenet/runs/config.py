@@ -14,8 +14,9 @@ from .frame import DIRECTION_PERMUTATION
 
 __all__ = ["ShearConfig"]
 
-#: options added after runs existed, with the default that leaves a run's
-#: digest unchanged
+#: options added after runs existed, with the value those runs used: a run at
+#: that value keeps the digest it had before the option existed (for
+#: ``hydro_start`` this is not today's default, "extrapolated")
 _LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous"}
 
 
@@ -208,8 +209,12 @@ class ShearConfig:
         """Hash identifying this run (config + network) for checkpoint matching.
 
         Options added after runs existed (`_LATE_DEFAULTS`) are left out at
-        their default, so a run that does not use them keeps its identity."""
+        the value those runs used, so a run that does not use them keeps its
+        identity; ``hydro_start`` is also left out while ``hydrodynamics`` is
+        off, where it does nothing."""
         cfg = {k: v for k, v in asdict(self).items()
                if not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
+        if not self.hydrodynamics:
+            cfg.pop("hydro_start", None)
         blob = json.dumps({"config": cfg, "network": network_digest}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
