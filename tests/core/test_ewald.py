@@ -182,6 +182,27 @@ def test_convergence_with_tol():
     assert errors[1e-8] < 1e-4 * errors[1e-3]
 
 
+def test_single_precision_far_field_meets_tol_on_many_blobs():
+    """From FINUFFT eps 1e-5 (tol 2e-5) the far field runs in single
+    precision.  Its round-off (about 1e-6 of the far field), not the
+    truncation, could then set the error, and grows with the number of
+    points a grid cell gathers: 3000 blobs of a = 0.016 in the sheared
+    box of the 300-fibre network (L = 1.5), at
+    tol 1e-3 and 1e-4 against tol 1e-10 (double precision): error below tol
+    (measured 0.107 and 0.060 tol; in double precision 0.107 and 0.057)."""
+    a = 0.016
+    rng = np.random.default_rng(11)
+    P = rng.uniform(0.0, 1.5, (3000, 3))
+    F = rng.standard_normal((3000, 3))
+    kw = dict(box=1.5, strain=0.3, radius=a, viscosity=MU)
+    ref = ewald_rpy_velocities(P, F, tol=1e-10, **kw)
+    assert EwaldOperator(P, tol=1e-10, **kw)._far._complex == np.complex128
+    for tol in (1e-3, 1e-4):
+        op = EwaldOperator(P, tol=tol, **kw)
+        assert op._far._complex == np.complex64
+        assert error(op.apply(F), ref, F, a) < tol
+
+
 def test_split_independence():
     """Two splitting parameters (the default and 1.6 times it: a shorter cut-off,
     a finer grid) give the same sum within the two tolerances (2 tol;

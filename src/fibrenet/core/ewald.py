@@ -57,7 +57,10 @@ exp(-xi^2 r^2)``), the Fourier kernel like ``exp(-k^2 / (4 xi^2))``.  With
 ``r_c = 2a + s / xi``, and the grid holds every mode with ``|k| <= 2 xi s``,
 ``N = 2 ceil(xi s L sqrt(1 + g^2) / pi) + 2`` per direction (``sqrt(1 +
 g^2)``: the sheared reciprocal lattice, |g| <= 1/2).  FINUFFT runs at
-``eps = tol / 2`` on one thread.  The polynomial prefactors are left out; the
+``eps = tol / 2`` on one thread, in single precision (upsampling 1.25) from
+eps = 1e-5 (`SINGLE_PRECISION_EPS`): the velocities at tol 1e-3 and 1e-4 then
+have the errors of double precision, and the far field costs 2.4-2.9 times
+less.  The polynomial prefactors are left out; the
 velocity errors measured against an independent lattice sum, relative to the
 largest velocity without the self term, are 0.004-0.6 tol for tol = 1e-1 ..
 1e-12 (6 to 150 random points, tests/core/test_ewald.py).  Default xi: about 100
@@ -549,19 +552,36 @@ def _as_points(a, name, n=None):
     return np.ascontiguousarray(arr)
 
 
+#: FINUFFT tolerances from which the far field runs in single precision
+#: (float32 points, complex64 transforms and multiplier), 2.4-2.9 times
+#: faster at tol 1e-3: its round-off, about 1e-6 of the far field, is far
+#: below such an eps
+SINGLE_PRECISION_EPS = 1e-5
+#: FINUFFT's upsampling factor in single precision.  1.25 (a smaller grid, a
+#: wider kernel) gives the sum the error of double precision at tol 1e-3 and
+#: 1e-4 (0.04-0.11 tol on 3000 and 6000 blobs); with FINUFFT's default the
+#: error was 0.9-1.1 tol (the kernel's larger dynamic range in float32) and
+#: the transforms were slower
+SINGLE_UPSAMPLING = 1.25
+
+
 class _FarField:
     """The wave part at fixed points (W: wrapped deforming coordinates) and
     strain: FINUFFT plans with the points set, and the Fourier multiplier,
     for any number of force vectors (`apply`)."""
 
     def __init__(self, W, box, g, a, xi, n_modes, eps, inv_mu):
+        single = eps >= SINGLE_PRECISION_EPS
+        real = np.float32 if single else np.float64
+        self._complex = np.complex64 if single else np.complex128
         theta = (2.0 * math.pi / box) * W - math.pi
-        x, y, z = (np.ascontiguousarray(theta[:, d]) for d in range(3))
+        x, y, z = (np.ascontiguousarray(theta[:, d], dtype=real) for d in range(3))
+        opts = {"upsampfac": SINGLE_UPSAMPLING} if single else {}
         self._spread = finufft.Plan(1, (n_modes,) * 3, n_trans=3, eps=eps, isign=-1,
-                                    nthreads=1)
+                                    nthreads=1, dtype=self._complex, **opts)
         self._spread.setpts(x, y, z)
         self._interp = finufft.Plan(2, (n_modes,) * 3, n_trans=3, eps=eps, isign=1,
-                                    nthreads=1)
+                                    nthreads=1, dtype=self._complex, **opts)
         self._interp.setpts(x, y, z)
         m = np.arange(-(n_modes // 2), n_modes - n_modes // 2, dtype=np.float64)
         q = 2.0 * math.pi / box
@@ -574,16 +594,16 @@ class _FarField:
         fac = (np.sinc(np.sqrt(ksq) * (a / math.pi)) ** 2 * (1.0 + ksq / (4 * xi * xi))
                * np.exp(-ksq / (4 * xi * xi)) * (inv_mu / box ** 3) / ksq)
         fac[centre] = 0.0
-        self._k = (k1, k2, k3, ksq, fac)
+        self._k = tuple(np.asarray(v, dtype=real) for v in (k1, k2, k3, ksq, fac))
 
     def apply(self, forces):
         k1, k2, k3, ksq, fac = self._k
-        c = np.ascontiguousarray(forces.T, dtype=np.complex128)
+        c = np.ascontiguousarray(forces.T, dtype=self._complex)
         F = self._spread.execute(c)
         kf = (k1 * F[0] + k2 * F[1] + k3 * F[2]) / ksq
         U = np.stack([fac * (F[0] - k1 * kf), fac * (F[1] - k2 * kf), fac * (F[2] - k3 * kf)])
         u = self._interp.execute(U)
-        return np.ascontiguousarray(u.real.T)
+        return np.ascontiguousarray(u.real.T, dtype=np.float64)
 
 
 # ---------------------------------------------------------------------------
