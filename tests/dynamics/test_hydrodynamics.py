@@ -175,6 +175,71 @@ def _sheared_network(start="previous", rtol=1e-3, tol=1e-4, solver_rtol=None):
         hydrodynamics=Hydrodynamics(tol=tol, rtol=rtol, start=start))
 
 
+@pytest.mark.parametrize("sterics", [False, True])
+def test_a_trial_step_is_the_local_step_with_another_extra_velocity(sterics):
+    """`Simulation.trial_step` re-solves the kept coupled system (links, and
+    implicit contacts with sterics) with only the right-hand side moved by
+    the change of the extra velocity: its nodal forces are those of a local
+    step taken from the same state with that velocity, within the two PCG
+    solves' tolerance x cond(K) (rtol 1e-12, cond ~ 1e3: 1e-9 of the largest
+    force; measured 4e-15 with links, 4e-16 with 23 contacts as well),
+    while the velocity change moved them by 15-60%.  Without a kept system
+    it does nothing."""
+    from fibrenet.networks.random import random_network
+
+    net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
+    sim = fibrenet.Simulation(
+        net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
+        crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
+        flow=fibrenet.OscillatoryShear(1.0), solver_rtol=1e-12,
+        sterics=fibrenet.Sterics(0.2, delta=0.02) if sterics else None)
+    for _ in range(3):
+        sim.step()
+    state = sim.get_state()
+    rng = np.random.default_rng(5)
+    u0 = 0.3 * rng.standard_normal(net.positions.shape)
+    u1 = u0 + 0.3 * rng.standard_normal(u0.shape)
+    assert not sim.trial_step(u1)
+    sim.extra_velocity = u0
+    sim.keep_step_system = True
+    sim.local_step(trial=True)
+    sim.keep_step_system = False
+    if sterics:
+        assert sim.last_contact_count > 0
+    sim.set_state(state)
+    assert sim.trial_step(u1)
+    fast = sim.last_forces.sum(axis=1) + sim.last_external_force
+    sim.set_state(state)
+    sim.extra_velocity = u1
+    sim.local_step(trial=True)
+    full = sim.last_forces.sum(axis=1) + sim.last_external_force
+    assert np.abs(fast - full).max() <= 1e-9 * np.abs(full).max()
+    # the trial is not the start's step: the forces moved with the velocity
+    sim.set_state(state)
+    sim.extra_velocity = u0
+    sim.local_step(trial=True)
+    start = sim.last_forces.sum(axis=1) + sim.last_external_force
+    assert np.abs(full - start).max() > 1e-3 * np.abs(full).max()
+
+
+def test_coupled_steps_with_the_kept_system_are_those_assembled_anew():
+    """GMRES's trials through `Simulation.trial_step` (the default) and
+    through a full local step each give the same six coupled steps within
+    rtol x cond(I - J) x steps (GMRES 1e-9, PCG 1e-12, cond about 10: 1e-7 of
+    the motion; measured 1e-12)."""
+    moved = {}
+    for reuse in (True, False):
+        sim = _sheared_network("extrapolated", rtol=1e-9, tol=1e-10, solver_rtol=1e-12)
+        sim.hydrodynamics.reuse_system = reuse
+        X0 = sim.positions
+        for _ in range(6):
+            sim.step()
+        assert sim.hydrodynamics.gmres_iterations > 6
+        moved[reuse] = (sim.positions, np.abs(sim.positions - X0).max())
+    (Xr, move), (Xa, _) = moved[True], moved[False]
+    assert np.abs(Xr - Xa).max() <= 1e-7 * move
+
+
 @pytest.mark.parametrize("start", ["previous", "extrapolated"])
 def test_a_resumed_coupled_run_continues_bit_for_bit(start):
     """get_state carries the GMRES start (the last u_I, and the one before for

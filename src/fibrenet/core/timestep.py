@@ -416,6 +416,51 @@ def add_generalised_force(F, chi, V, status, rhs):
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
+def add_extra_velocity(du, chi, W, LG, V, status, rhs):
+    """``rhs += K^T W^T G^-1 W du`` per fibre: the change of the right-hand
+    side of `assemble_fibres_at` when its nodal velocities ``u_extra``
+    change by ``du`` (n_fibres, N+1, 3), with the Galerkin mobility
+    ``G = LG LG^T`` and the directions V of that assembly (the term
+    ``Y^T L^-1 W u0`` there, for the part of u0 that changed); fibres whose
+    ``status`` is not OK are skipped."""
+    nf = du.shape[0]
+    n_pos = chi.shape[0]
+    n_tan = n_pos - 1
+    n3 = 3 * n_pos
+    n_alpha = 2 * n_tan + 3
+    for f in prange(nf):
+        if status[f] != STATUS_OK:
+            continue
+        z = np.empty(n3)
+        for j in range(n_pos):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            for m in range(n_pos):
+                a0 += W[j, m] * du[f, m, 0]
+                a1 += W[j, m] * du[f, m, 1]
+                a2 += W[j, m] * du[f, m, 2]
+            z[3 * j] = a0
+            z[3 * j + 1] = a1
+            z[3 * j + 2] = a2
+        cholesky_solve_vec(LG[f], z, n3)
+        s = np.empty((n_pos, 3))
+        for m in range(n_pos):
+            for a in range(3):
+                acc = 0.0
+                for j in range(n_pos):
+                    acc += W[j, m] * z[3 * j + a]
+                s[m, a] = acc
+        for c in range(n_alpha):
+            k = _node_basis(c, n_tan)
+            acc = 0.0
+            for m in range(n_pos):
+                acc += chi[m, k] * (s[m, 0] * V[f, c, 0] + s[m, 1] * V[f, c, 1]
+                                    + s[m, 2] * V[f, c, 2])
+            rhs[f, c] += acc
+
+
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def add_tension_stiffness(A, rhs, V, lam, tau, tau_b, chi, h, tension_out):
     """Treat the geometric stiffness of fibre tension implicitly (in place on A).
 

@@ -129,6 +129,21 @@ class CoupledSolver:
         self.iterations += its
         self.solves += 1
 
+    def resolve(self, A, rhs, alpha, fibres, rank, hess, J, end_start, ends, coupling_dt,
+                step: int, t0: float) -> None:
+        """`solve` again with the block-Jacobi preconditioner of the last
+        call (the same blocks and pairs, another right-hand side), without
+        counting the iterations: for the trial steps of an outer solve."""
+        if step == 0 or not np.all(np.isfinite(alpha)):
+            alpha[:] = 0.0
+        its, res = pcg(A, fibres, rank, hess, J, end_start, ends, rhs, coupling_dt, self._P,
+                       np.zeros(A.shape[:2] + (0,)), CoarseFactor.empty().arrays, 0, alpha,
+                       self.rtol, self.max_iter)
+        if its < 0:
+            raise FibreBlowUp(step, t0, -1,
+                              f"coupled link solve did not converge: relative residual "
+                              f"{res:.3e} after {-its} iterations (rtol {self.rtol:.1e})")
+
     def _two_level(self, A, rhs, V, alpha, fibres, rank, hess, J, end_start, ends, coupling_dt,
                    mode):
         Z = np.empty(A.shape[:2] + (self.coarse_modes,))

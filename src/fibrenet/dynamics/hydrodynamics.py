@@ -144,7 +144,15 @@ class HydrodynamicStep:
     the extrapolated velocity), ``ewald_seconds``, ``local_seconds``;
     ``last_residual``, ``last_induced`` (the coupled velocity u_I at the
     nodes, (n_fibres, N + 1, 3)) and ``last_hessenberg``.
+
+    ``reuse_system`` (True): GMRES's trial evaluations re-solve the coupled
+    system kept by the start's evaluation with only the extra velocity
+    changed (`Simulation.trial_step`), instead of assembling the step again;
+    False assembles every trial.  Both give the step to the solver
+    tolerance.
     """
+
+    reuse_system = True
 
     def __init__(self, sim, options: Hydrodynamics | None = None):
         options = Hydrodynamics() if options is None else options
@@ -263,7 +271,10 @@ class HydrodynamicStep:
             sim.extra_velocity = np.ascontiguousarray(u.reshape(shape))
             self.local_steps += 1
             t0 = _time.perf_counter()
-            self._out = sim.local_step(trial=trial)
+            # a trial re-solves the system the start's evaluation kept, with
+            # only the extra velocity changed (`Simulation.trial_step`)
+            if not (trial and self.reuse_system and sim.trial_step(sim.extra_velocity)):
+                self._out = sim.local_step(trial=trial)
             self.local_seconds += _time.perf_counter() - t0
 
         # one Ewald set-up per step (the points and strain are the step's
@@ -288,8 +299,12 @@ class HydrodynamicStep:
         # GMRES's evaluations are not steps: the divergence guard judges only
         # the step it accepts.  The start is often accepted as it is, so it is
         # evaluated as a step, and again as a trial only if the guard stops it
+        sim.keep_step_system = self.reuse_system
         try:
-            Tx0 = T(x0, trial=False)
+            try:
+                Tx0 = T(x0, trial=False)
+            finally:
+                sim.keep_step_system = False
         except FibreBlowUp:
             Tx0 = T(x0)
             if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:

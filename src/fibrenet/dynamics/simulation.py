@@ -23,7 +23,7 @@ from ..core.sterics import StericPairList, steric_forces
 from ..core.coupled import (implicit_pair_correction, link_ends_by_fibre, normal_jacobians,
                             point_jacobians, scatter_pair_forces)
 from ..core.link_kernels import link_stress_by_group_into
-from ..core.timestep import (add_generalised_force, add_tension_stiffness,
+from ..core.timestep import (add_extra_velocity, add_generalised_force, add_tension_stiffness,
                             assemble_fibres_at, combine_states, finish_fibres_at,
                             positions_from_state, solve_fibre_blocks,
                             step_fibres_at)
@@ -228,6 +228,10 @@ class Simulation:
         #: three-kernel path (bitwise the same; the tests compare the two)
         self.fused_kernel = True
         self._coupling_dt = math.nan     # theta h of the last coupled solve
+        # the coupled system of the last step, kept for `trial_step` while
+        # `keep_step_system` is set (None: not kept, or not a kept kind)
+        self.keep_step_system = False
+        self._step_system = None
         self._tau_prev = None
         self._xmp_prev = None
         #: the coupled solve of implicit links and contacts, and its kept state
@@ -474,6 +478,7 @@ class Simulation:
     def _step(self, trial: bool = False) -> tuple[np.ndarray, np.ndarray]:
         d = self.disc
         t0 = self.time
+        self._step_system = None
         # time from the step count, not by accumulating dt (no drift: t = 2.0
         # after 2000 steps of 1e-3, not 1.9999999999998905)
         t1 = self._time0 + (self.step_count + 1) * self.dt
@@ -641,6 +646,7 @@ class Simulation:
         d = self.disc
         lt = self.link_terms
         if blocks_for is None:
+            self._step_system = None
             assemble_fibres_at(tau_a, xmp_a, tau_b, theta, self.bending_stiffness, forces,
                                u_extra, h, rate, self.mobility.finite_part, self._inv8pimu,
                                d.chi, d.W, d.W_chi, d.bending_force_tau, d.bending_tau,
@@ -682,8 +688,18 @@ class Simulation:
                 rank[nl:] = 1
                 end_start, ends = link_ends_by_fibre(fibres_all, self.n_fibres)
             self._coupling_dt = theta * h
+            keep = (self.keep_step_system and blocks_for is None
+                    and self.solver.preconditioner == "block_jacobi"
+                    and (self.sterics is None or self.sterics.linearise != "predicted"))
+            rhs0 = self._rhs.copy() if keep else None
             self.solver.solve(self._A, self._rhs, self._V, self._alpha, fibres_all, rank,
                               hess_all, J_all, end_start, ends, theta * h, self.step_count, t0)
+            if keep:
+                # everything of this step's solve but the extra velocity
+                self._step_system = (
+                    tuple(a.copy() for a in (tau_a, xmp_a, tau_b, xmp_b)), theta, h, rate,
+                    forces, u_extra.copy(), rhs0, fibres_all, rank, hess_all, J_all,
+                    end_start, ends, nl, contact)
             force_impl = np.zeros_like(self._zero_force)
             if nl:
                 dforce = lt.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
@@ -710,6 +726,53 @@ class Simulation:
                          d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
                          self.last_forces, self.last_velocity, self._status)
         check_status(self._status, self.step_count, t0)
+
+    def trial_step(self, u_extra) -> bool:
+        """The nodal forces (`last_forces`, `last_external_force`) of this
+        step taken with the extra velocity ``u_extra`` instead of the one of
+        the step just kept (`keep_step_system`), from the same state:
+        only the right-hand side moves (``add_extra_velocity``) and the
+        coupled system is solved again with the kept blocks and
+        preconditioner.  The state is not advanced.  It is what
+        `local_step` from the restored state would give, to the solver
+        tolerance (the right-hand side is summed in another order).  Returns
+        False (nothing done) if no system is kept: the step was not a
+        block-Jacobi coupled solve (independent fibres, the two-level
+        preconditioners, the predicted contact linearisation).  Raises
+        `FibreBlowUp` if the solve fails or gives a non-finite result."""
+        sysm = self._step_system
+        if sysm is None:
+            return False
+        ((tau_a, xmp_a, tau_b, xmp_b), theta, h, rate, forces, u0, rhs0, fibres_all, rank,
+         hess_all, J_all, end_start, ends, nl, contact) = sysm
+        d = self.disc
+        u = np.ascontiguousarray(u_extra, dtype=float).reshape(u0.shape)
+        t0 = self.time
+        self._status[:] = 0
+        self._rhs[:] = rhs0
+        add_extra_velocity(u - u0, d.chi, d.W, self._LG, self._V, self._status, self._rhs)
+        self.solver.resolve(self._A, self._rhs, self._alpha, fibres_all, rank, hess_all,
+                            J_all, end_start, ends, theta * h, self.step_count, t0)
+        force_impl = np.zeros_like(self._zero_force)
+        if nl:
+            self.link_terms.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
+                                       force_impl)
+        if contact is not None:
+            dfn = np.empty((len(contact["fibres"]), 3))
+            implicit_pair_correction(contact["fibres"], hess_all[nl:], J_all[nl:],
+                                     self._alpha, theta * h, dfn)
+            scatter_pair_forces(contact["fibres"], contact["rows"],
+                                dfn[:, :1] * contact["normal"], force_impl)
+        forces = forces + force_impl
+        self._last_ext = forces
+        finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
+                         u, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
+                         d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
+                         self.last_forces, self.last_velocity, self._status)
+        check_status(self._status, self.step_count, t0)
+        if not (np.all(np.isfinite(self.last_forces)) and np.all(np.isfinite(forces))):
+            raise FibreBlowUp(self.step_count, t0, -1, "non-finite force in a trial step")
+        return True
 
     @property
     def stress_time_offset(self) -> float:
