@@ -1,10 +1,16 @@
 """Shared numba settings.
 
-FASTMATH allows re-association and fused multiply-add, so reductions in the
-small dense kernels vectorise.  It deliberately omits 'nnan'/'ninf' (the
-kernels must still see and report non-finite values).  The compiled code
-is the same for every fibre and thread, so results stay independent of the
-thread count.
+FASTMATH allows fused multiply-add ('contract'), reciprocals ('arcp') and
+ignoring the sign of zero ('nsz').  It deliberately omits 'nnan'/'ninf' (the
+kernels must still see and report non-finite values) and 're-association'
+('reassoc'): numba optimises a parallel kernel loaded from its on-disk cache
+differently from the same kernel compiled afresh, and with re-association
+the two rounded differently (the first run of a cold cache and every later
+run differed by 1e-4 in the positions after 100 network steps; without it
+they agree bitwise, docs/decisions.md D21).  Re-association let reductions
+vectorise: the network step costs 4% (links) to 9% (links and sterics)
+more without it.  The compiled code is the same for every fibre and
+thread, so results stay independent of the thread count.
 
 Kernels compile with ``error_model="numpy"``: a division by zero gives
 inf/nan (which the step's status codes and divergence checks report as
@@ -12,4 +18,4 @@ inf/nan (which the step's status codes and divergence checks report as
 numba can only surface it as an opaque ``SystemError``.
 """
 
-FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+FASTMATH = {"contract", "nsz", "arcp"}
