@@ -75,7 +75,6 @@ sum, the same bits as one after the other.
 
 from __future__ import annotations
 
-import concurrent.futures
 import math
 import threading
 from typing import NamedTuple
@@ -578,17 +577,12 @@ class _FarField:
         theta = (2.0 * math.pi / box) * W - math.pi
         x, y, z = (np.ascontiguousarray(theta[:, d], dtype=real) for d in range(3))
         opts = {"upsampfac": SINGLE_UPSAMPLING} if single else {}
-        # one single-threaded plan per force component: the same bits as one
-        # plan of three transforms, and the components can run side by side
-        self._spread = []
-        self._interp = []
-        for _ in range(3):
-            for kind, isign, plans in ((1, -1, self._spread), (2, 1, self._interp)):
-                plan = finufft.Plan(kind, (n_modes,) * 3, n_trans=1, eps=eps, isign=isign,
+        self._spread = finufft.Plan(1, (n_modes,) * 3, n_trans=3, eps=eps, isign=-1,
                                     nthreads=1, dtype=self._complex, **opts)
-                plan.setpts(x, y, z)
-                plans.append(plan)
-        self._n_modes = n_modes
+        self._spread.setpts(x, y, z)
+        self._interp = finufft.Plan(2, (n_modes,) * 3, n_trans=3, eps=eps, isign=1,
+                                    nthreads=1, dtype=self._complex, **opts)
+        self._interp.setpts(x, y, z)
         m = np.arange(-(n_modes // 2), n_modes - n_modes // 2, dtype=np.float64)
         q = 2.0 * math.pi / box
         k1 = q * m[:, None, None]
@@ -602,39 +596,14 @@ class _FarField:
         fac[centre] = 0.0
         self._k = tuple(np.asarray(v, dtype=real) for v in (k1, k2, k3, ksq, fac))
 
-    def apply(self, forces, side_by_side: bool = False):
-        """The far-field velocities (n, 3) of ``forces`` (n, 3);
-        ``side_by_side``: the three components' transforms in parallel
-        threads (FINUFFT releases the GIL), with the same bits."""
+    def apply(self, forces):
         k1, k2, k3, ksq, fac = self._k
         c = np.ascontiguousarray(forces.T, dtype=self._complex)
-        F = np.empty((3,) + (self._n_modes,) * 3, dtype=self._complex)
-        _each_component(lambda i: self._spread[i].execute(c[i], out=F[i]), side_by_side)
+        F = self._spread.execute(c)
         kf = (k1 * F[0] + k2 * F[1] + k3 * F[2]) / ksq
         U = np.stack([fac * (F[0] - k1 * kf), fac * (F[1] - k2 * kf), fac * (F[2] - k3 * kf)])
-        u = np.empty((3, c.shape[1]), dtype=self._complex)
-        _each_component(lambda i: self._interp[i].execute(U[i], out=u[i]), side_by_side)
+        u = self._interp.execute(U)
         return np.ascontiguousarray(u.real.T, dtype=np.float64)
-
-
-_COMPONENT_POOL = None
-
-
-def _each_component(task, side_by_side):
-    """task(0), task(1), task(2): in turn, or the last two in a pool of two
-    threads while this one runs the first."""
-    global _COMPONENT_POOL
-    if not side_by_side:
-        for i in range(3):
-            task(i)
-        return
-    if _COMPONENT_POOL is None:
-        _COMPONENT_POOL = concurrent.futures.ThreadPoolExecutor(
-            max_workers=2, thread_name_prefix="fibrenet-nufft")
-    futures = [_COMPONENT_POOL.submit(task, i) for i in (1, 2)]
-    task(0)
-    for fut in futures:
-        fut.result()
 
 
 # ---------------------------------------------------------------------------
@@ -791,7 +760,7 @@ class EwaldOperator:
         if numba.get_num_threads() > 1:
             worker = _Worker(fn, args)
             worker.start()
-            far = self._far.apply(frc, side_by_side=True)
+            far = self._far.apply(frc)
             worker.finish()
         else:
             far = self._far.apply(frc)
