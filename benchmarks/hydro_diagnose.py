@@ -2,7 +2,7 @@
 checkpoint (the state before the failed step) says (prints a report).
 
 The run is rebuilt with `hydro_estimate.build` (the workflow's shear
-settings, EI ``--ei``, flow x, amplitude ``--amplitude``) and restored from
+settings, EI ``--ei``, flow ``--direction``, amplitude ``--amplitude``) and restored from
 the checkpoint.  Printed: the inter-fibre velocity u_I of the last step
 (largest per fibre, median); the failed step retried with the local model
 alone; then ``--steps`` coupled steps from u_I = 0 with, per step, the
@@ -12,7 +12,7 @@ value means the combined mobility is not positive definite), with blobs of
 ``--radius``.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_diagnose.py NETWORK.nc RUN.nc.ckpt.npz \\
-        --ei 1.311 --amplitude 1 [--steps 3] [--radius 0.024]
+        --ei 1.311 --amplitude 1 [--direction x] [--steps 3] [--radius 0.024]
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ def main():
     ap.add_argument("checkpoint")
     ap.add_argument("--ei", type=float, nargs="+", default=[6.557])
     ap.add_argument("--amplitude", type=float, required=True)
+    ap.add_argument("--direction", choices=["x", "y", "z"], default="x")
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-2)
     ap.add_argument("--steps", type=int, default=3)
@@ -53,7 +54,7 @@ def main():
     if "hydro_u" in state:
         top, med = per_fibre(state["hydro_u"])
         print(f"u_I of the last step, largest per fibre: {top}; median {med:.2f}")
-    local = build(net, args.amplitude, ei=args.ei)
+    local = build(net, args.amplitude, direction=args.direction, ei=args.ei)
     local.set_state(state)
     if "hydro_u" in state:
         # the fibres nearest to the fastest one (closest node pair, periodic)
@@ -75,7 +76,7 @@ def main():
     except FibreBlowUp as exc:
         print(f"the next step with the local model alone: {exc}")
     hyd = Hydrodynamics(args.tol, args.rtol, 100, radius=args.radius)
-    sim = build(net, args.amplitude, ei=args.ei, hydrodynamics=hyd)
+    sim = build(net, args.amplitude, direction=args.direction, ei=args.ei, hydrodynamics=hyd)
     state = dict(state, hydro_u=np.zeros_like(state.get("hydro_u", sim.hydrodynamics.last_induced)))
     sim.set_state(state)
     print("| coupled step from u_I = 0 | GMRES its | largest |u_I| (fibre) | median | min Re Ritz(I - J) |")
