@@ -183,7 +183,7 @@ def test_convergence_with_tol():
 
 
 def test_single_precision_far_field_meets_tol_on_many_blobs():
-    """From FINUFFT eps 1e-5 (tol 2e-5) the far field runs in single
+    """From FINUFFT eps 2e-5 (tol 4e-5) the far field runs in single
     precision.  Its round-off (about 1e-6 of the far field), not the
     truncation, could then set the error, and grows with the number of
     points a grid cell gathers: 3000 blobs of a = 0.016 in the sheared

@@ -58,7 +58,7 @@ exp(-xi^2 r^2)``), the Fourier kernel like ``exp(-k^2 / (4 xi^2))``.  With
 ``N = 2 ceil(xi s L sqrt(1 + g^2) / pi) + 2`` per direction (``sqrt(1 +
 g^2)``: the sheared reciprocal lattice, |g| <= 1/2).  FINUFFT runs at
 ``eps = tol / 2`` on one thread, in single precision (upsampling 1.25) from
-eps = 1e-5 (`SINGLE_PRECISION_EPS`): the velocities at tol 1e-3 and 1e-4 then
+eps = 2e-5 (`SINGLE_PRECISION_EPS`): the velocities at tol 1e-3 and 1e-4 then
 have the errors of double precision, and the far field costs 2.4-2.9 times
 less.  The polynomial prefactors are left out; the
 velocity errors measured against an independent lattice sum, relative to the
@@ -555,8 +555,9 @@ def _as_points(a, name, n=None):
 #: FINUFFT tolerances from which the far field runs in single precision
 #: (float32 points, complex64 transforms and multiplier), 2.4-2.9 times
 #: faster at tol 1e-3: its round-off, about 1e-6 of the far field, is far
-#: below such an eps
-SINGLE_PRECISION_EPS = 1e-5
+#: below such an eps.  At eps 1e-5 FINUFFT narrows its single-precision
+#: kernel (and says so on stderr) to avoid cancellation, hence 2e-5
+SINGLE_PRECISION_EPS = 2e-5
 #: FINUFFT's upsampling factor in single precision.  1.25 (a smaller grid, a
 #: wider kernel) gives the sum the error of double precision at tol 1e-3 and
 #: 1e-4 (0.04-0.11 tol on 3000 and 6000 blobs); with FINUFFT's default the
