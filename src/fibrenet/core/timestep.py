@@ -415,19 +415,26 @@ def add_generalised_force(F, chi, V, status, rhs):
             rhs[f, c] += acc
 
 
-@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
 def add_extra_velocity(du, chi, W, LG, V, status, rhs):
     """``rhs += K^T W^T G^-1 W du`` per fibre: the change of the right-hand
     side of `assemble_fibres_at` when its nodal velocities ``u_extra``
     change by ``du`` (n_fibres, N+1, 3), with the Galerkin mobility
     ``G = LG LG^T`` and the directions V of that assembly (the term
-    ``Y^T L^-1 W u0`` there, for the part of u0 that changed); fibres whose
+    ``Y^T L^-1 W u0`` there, for the part of u0 that changed): the nodal
+    force ``W^T G^-1 W du`` through `add_generalised_force`; fibres whose
     ``status`` is not OK are skipped."""
+    F = np.empty_like(du)
+    _mobility_force(du, W, LG, status, F)
+    add_generalised_force(F, chi, V, status, rhs)
+
+
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)
+def _mobility_force(du, W, LG, status, F):
+    """F[f] = W^T G_f^-1 W du[f] (nodal, G_f = LG[f] LG[f]^T) for the fibres
+    whose ``status`` is OK."""
     nf = du.shape[0]
-    n_pos = chi.shape[0]
-    n_tan = n_pos - 1
+    n_pos = W.shape[0]
     n3 = 3 * n_pos
-    n_alpha = 2 * n_tan + 3
     for f in prange(nf):
         if status[f] != STATUS_OK:
             continue
@@ -444,20 +451,12 @@ def add_extra_velocity(du, chi, W, LG, V, status, rhs):
             z[3 * j + 1] = a1
             z[3 * j + 2] = a2
         cholesky_solve_vec(LG[f], z, n3)
-        s = np.empty((n_pos, 3))
         for m in range(n_pos):
             for a in range(3):
                 acc = 0.0
                 for j in range(n_pos):
                     acc += W[j, m] * z[3 * j + a]
-                s[m, a] = acc
-        for c in range(n_alpha):
-            k = _node_basis(c, n_tan)
-            acc = 0.0
-            for m in range(n_pos):
-                acc += chi[m, k] * (s[m, 0] * V[f, c, 0] + s[m, 1] * V[f, c, 1]
-                                    + s[m, 2] * V[f, c, 2])
-            rhs[f, c] += acc
+                F[f, m, a] = acc
 
 
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=FASTMATH)

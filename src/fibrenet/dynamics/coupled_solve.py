@@ -116,16 +116,12 @@ class CoupledSolver:
         if step == 0 or not np.all(np.isfinite(alpha)):
             alpha[:] = 0.0
         if not mode:
-            its, res = pcg(A, fibres, rank, hess, J, end_start, ends, rhs, coupling_dt, self._P,
-                           np.zeros(A.shape[:2] + (0,)), CoarseFactor.empty().arrays, 0, alpha,
-                           self.rtol, self.max_iter)
+            its = self._block_jacobi(A, rhs, alpha, fibres, rank, hess, J, end_start, ends,
+                                     coupling_dt, step, t0)
         else:
             its, res = self._two_level(A, rhs, V, alpha, fibres, rank, hess, J, end_start,
                                        ends, coupling_dt, mode)
-        if its < 0:
-            raise FibreBlowUp(step, t0, -1,
-                              f"coupled link solve did not converge: relative residual "
-                              f"{res:.3e} after {-its} iterations (rtol {self.rtol:.1e})")
+            self._check(its, res, step, t0)
         self.iterations += its
         self.solves += 1
 
@@ -136,9 +132,19 @@ class CoupledSolver:
         counting the iterations: for the trial steps of an outer solve."""
         if step == 0 or not np.all(np.isfinite(alpha)):
             alpha[:] = 0.0
+        self._block_jacobi(A, rhs, alpha, fibres, rank, hess, J, end_start, ends, coupling_dt,
+                           step, t0)
+
+    def _block_jacobi(self, A, rhs, alpha, fibres, rank, hess, J, end_start, ends,
+                      coupling_dt, step, t0) -> int:
+        """PCG with the block-Jacobi blocks ``_P`` from ``alpha``; its iterations."""
         its, res = pcg(A, fibres, rank, hess, J, end_start, ends, rhs, coupling_dt, self._P,
                        np.zeros(A.shape[:2] + (0,)), CoarseFactor.empty().arrays, 0, alpha,
                        self.rtol, self.max_iter)
+        self._check(its, res, step, t0)
+        return its
+
+    def _check(self, its, res, step, t0) -> None:
         if its < 0:
             raise FibreBlowUp(step, t0, -1,
                               f"coupled link solve did not converge: relative residual "
