@@ -700,26 +700,46 @@ class Simulation:
                     tuple(a.copy() for a in (tau_a, xmp_a, tau_b, xmp_b)), theta, h, rate,
                     forces, u_extra.copy(), rhs0, fibres_all, rank, hess_all, J_all,
                     end_start, ends, nl, contact)
-            force_impl = np.zeros_like(self._zero_force)
-            if nl:
-                dforce = lt.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
-                                       force_impl)
-                other[:, 0] = lt.stress(r_a, f_lin + dforce, self.groups, self.n_groups,
-                                        self.volume)
-            if contact is not None:
-                dfn = np.empty((nc, 3))
-                implicit_pair_correction(contact["fibres"], hess_all[nl:], J_all[nl:],
-                                         self._alpha, theta * h, dfn)
-                df = dfn[:, :1] * contact["normal"]        # back from the normal frame
-                scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
-                out = np.zeros((self.n_groups, 3, 3))
-                link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
-                                          self.groups, 1.0 / self.volume, out)
-                other[:, self._steric_mech] += out
+            force_impl = self._correction_forces(hess_all, J_all, nl, contact, theta * h,
+                                                 (r_a, f_lin, other))
             forces = forces + force_impl
         else:
             solve_fibre_blocks(self._A, self._rhs, self._alpha, self._status)
             check_status(self._status, self.step_count, t0)
+        self._finish(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0)
+
+    def _correction_forces(self, hess_all, J_all, nl, contact, ch, stress=None):
+        """The nodal forces of the implicit links (the first ``nl`` pairs)
+        and contacts from the solved ``self._alpha``: the change of their
+        forces over the step's motion, with coupling time ``ch``.  With
+        ``stress = (r_a, f_lin, other)`` their stresses go into ``other``
+        (links in column 0, contacts added to the steric column)."""
+        force_impl = np.zeros_like(self._zero_force)
+        if nl:
+            dforce = self.link_terms.correction(hess_all[:nl], J_all[:nl], self._alpha, ch,
+                                                force_impl)
+            if stress is not None:
+                r_a, f_lin, other = stress
+                other[:, 0] = self.link_terms.stress(r_a, f_lin + dforce, self.groups,
+                                                     self.n_groups, self.volume)
+        if contact is not None:
+            dfn = np.empty((len(contact["fibres"]), 3))
+            implicit_pair_correction(contact["fibres"], hess_all[nl:], J_all[nl:],
+                                     self._alpha, ch, dfn)
+            df = dfn[:, :1] * contact["normal"]        # back from the normal frame
+            scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
+            if stress is not None:
+                out = np.zeros((self.n_groups, 3, 3))
+                link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
+                                          self.groups, 1.0 / self.volume, out)
+                stress[2][:, self._steric_mech] += out
+        return force_impl
+
+    def _finish(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0):
+        """The fibres' update from the solved ``self._alpha`` with the total
+        external force ``forces``: new state, fibre stress, nodal forces and
+        velocities."""
+        d = self.disc
         self._last_ext = forces
         finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
                          u_extra, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
@@ -753,23 +773,8 @@ class Simulation:
         add_extra_velocity(u - u0, d.chi, d.W, self._LG, self._V, self._status, self._rhs)
         self.solver.resolve(self._A, self._rhs, self._alpha, fibres_all, rank, hess_all,
                             J_all, end_start, ends, theta * h, self.step_count, t0)
-        force_impl = np.zeros_like(self._zero_force)
-        if nl:
-            self.link_terms.correction(hess_all[:nl], J_all[:nl], self._alpha, theta * h,
-                                       force_impl)
-        if contact is not None:
-            dfn = np.empty((len(contact["fibres"]), 3))
-            implicit_pair_correction(contact["fibres"], hess_all[nl:], J_all[nl:],
-                                     self._alpha, theta * h, dfn)
-            scatter_pair_forces(contact["fibres"], contact["rows"],
-                                dfn[:, :1] * contact["normal"], force_impl)
-        forces = forces + force_impl
-        self._last_ext = forces
-        finish_fibres_at(tau_a, xmp_a, tau_b, xmp_b, theta, self.bending_stiffness, forces,
-                         u, h, rate, self._alpha, self._LG, self._V, d.chi, d.W,
-                         d.bending_force_tau, self._tau_new, self._xmp_new, self._fibre_stress,
-                         self.last_forces, self.last_velocity, self._status)
-        check_status(self._status, self.step_count, t0)
+        forces = forces + self._correction_forces(hess_all, J_all, nl, contact, theta * h)
+        self._finish(tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u, t0)
         if not (np.all(np.isfinite(self.last_forces)) and np.all(np.isfinite(forces))):
             raise FibreBlowUp(self.step_count, t0, -1, "non-finite force in a trial step")
         return True
