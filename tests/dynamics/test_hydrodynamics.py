@@ -402,3 +402,30 @@ def test_the_extrapolated_start_falls_back_after_a_jump():
     assert np.array_equal(runs["extrapolated"][0], runs["previous"][0])
     assert np.array_equal(runs["extrapolated"][1], runs["previous"][1])
     assert not np.array_equal(runs["smooth"][1], runs["previous"][1])
+
+
+def test_a_stopped_coupled_step_says_which_model_diverges():
+    """When the guard stops the step GMRES accepts, the same step is taken
+    without the inter-fibre velocity: if that passes, the hint names the
+    coupled mobility instead of the time step.  An induced velocity of 1e3
+    on one fibre (1 l per step, four times the bound) stands in for an
+    unstable Ewald sum; GMRES meets a constant T in one iteration."""
+    sim = _sheared_network()
+    sim.step()
+    before = sim.get_state()
+    wild = np.zeros_like(sim.positions)
+    wild[0, :, 1] = 1e3
+    sim.hydrodynamics._apply = lambda op, F: wild
+    with pytest.raises(fibrenet.FibreBlowUp, match="moved") as err:
+        sim.step()
+    assert "without the inter-fibre velocity passes" in str(err.value)
+    assert "reduce dt" not in str(err.value) and err.value.reason in str(err.value)
+    assert sim.step_count == before["step_count"]
+    after = sim.get_state()
+    assert all(np.array_equal(after[k], before[k]) for k in ("tau", "xmp", "alpha"))
+    # the local step diverges as well: the time step is the one to change
+    sim.max_step_displacement = 1e-9
+    with pytest.raises(fibrenet.FibreBlowUp, match="reduce dt") as err:
+        sim.step()
+    assert err.value.hint == "reduce dt"
+    assert np.array_equal(sim.get_state()["xmp"], before["xmp"])

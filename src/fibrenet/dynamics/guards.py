@@ -85,7 +85,7 @@ def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other,
         f = int(np.argmax(np.where(np.isfinite(move), move, np.inf)))
         raise FibreBlowUp(step, t0, f,
                           f"a node moved {move[f]:.3g} off the affine flow in one step "
-                          f"(bound {bound:.3g}): the step diverges; reduce dt")
+                          f"(bound {bound:.3g}): the step diverges", hint="reduce dt")
     lk = sim.links
     if lk is not None and len(lk):
         r = np.empty((len(lk), 3))
@@ -96,7 +96,8 @@ def check_divergence(sim, tau_new, xmp_new, t0, g0, g1, fibre_stress, other,
             k = int(np.argmax(np.where(np.isfinite(length), length, np.inf)))
             raise FibreBlowUp(step, t0, int(lk.fibres[k, 0]),
                               f"link {k} stretched to {length[k]:.3g} >= box/2 "
-                              f"({0.5 * sim.box:.3g}): the step diverges; reduce dt")
+                              f"({0.5 * sim.box:.3g}): the step diverges",
+                              hint="reduce dt")
     _check_stress(step, t0, fibre_stress, other)
 
 

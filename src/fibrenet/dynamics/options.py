@@ -16,11 +16,16 @@ __all__ = ["FibreBlowUp", "Mobility", "Sterics", "check_positions", "check_posit
 
 
 class FibreBlowUp(FloatingPointError):
-    """A time step produced a non-finite value or an unsolvable system."""
+    """A time step produced a non-finite value or an unsolvable system.
 
-    def __init__(self, step: int, time: float, fibre: int, reason: str):
+    ``reason`` says what was found, ``hint`` (optional) what to change; the
+    message is ``step S (t = T): fibre F: reason; hint``."""
+
+    def __init__(self, step: int, time: float, fibre: int, reason: str, hint: str = ""):
         self.step, self.time, self.fibre = step, time, fibre
-        super().__init__(f"step {step} (t = {time:.6g}): fibre {fibre}: {reason}")
+        self.reason, self.hint = reason, hint
+        super().__init__(f"step {step} (t = {time:.6g}): fibre {fibre}: {reason}"
+                         + (f"; {hint}" if hint else ""))
 
 
 @dataclass(frozen=True)

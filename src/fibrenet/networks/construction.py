@@ -135,4 +135,4 @@ def _check_link_lengths(X, Ru, links, box, step, time):
 
         k = int(np.argmax(np.where(np.isfinite(r), r, np.inf)))
         raise FibreBlowUp(step, time, int(fib[k, 0]), f"link {k} stretched to {r[k]:.3g} >= "
-                                                      f"box/2; reduce dt")
+                                                      "box/2", hint="reduce dt")
