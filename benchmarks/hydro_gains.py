@@ -1,0 +1,145 @@
+"""What inter-fibre hydrodynamics change, network by network and flow by
+flow: the table and figure of docs/results.md ("Every network in every
+direction").
+
+For each variant, amplitude and flow direction it reads the run without the
+interactions (``--local``) and the first run with them found in the
+``--coupled`` folders, in the order given (so a folder of reruns can stand
+before the first runs), and prints G'_1, G''_1 and I3/I1 of both over the
+last ``--cycles`` cycles, the changes, and the folder each coupled run came
+from; a missing run is named.  ``--figure PATH`` draws the changes of G'_1
+and G''_1, one panel per amplitude, the three directions side by side per
+network; runs from a folder named in ``--mark`` are hatched.
+
+    python benchmarks/hydro_gains.py --local results/nosterics \\
+        --coupled results/hydro_extrapolated results/hydrodynamics results/hydro_blobs3a \\
+        --mark results/hydro_blobs3a --figure docs/figures/hydro_gains.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from hydro_compare import VARIANTS, read
+
+LABELS = {"single_lp10": r"$l_p$ 10", "single_lp5": r"$l_p$ 5", "single_lp2": r"$l_p$ 2",
+          "double_10_2": "double 10/2", "double_10_5": "double 10/5"}
+
+
+def collect(args):
+    """{(amplitude, variant, direction): (local, coupled, folder) or a reason}."""
+    cells = {}
+    for amp in args.amplitudes:
+        for v in VARIANTS:
+            for d in args.directions:
+                loc = read(args.local, v, float(amp), d, args.seed, args.cycles)
+                found, reasons = None, []
+                for root in args.coupled:
+                    r = read(root, v, float(amp), d, args.seed, args.cycles)
+                    if isinstance(r, str):
+                        reasons.append(f"{root}: {r}")
+                        continue
+                    found = (r, root)
+                    break
+                if isinstance(loc, str):
+                    cells[amp, v, d] = f"local: {loc}"
+                elif found is None:
+                    cells[amp, v, d] = "; ".join(reasons)
+                else:
+                    cells[amp, v, d] = (loc, *found)
+    return cells
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--local", required=True)
+    ap.add_argument("--coupled", nargs="+", required=True)
+    ap.add_argument("--amplitudes", nargs="+", default=["0.05", "1.0"])
+    ap.add_argument("--directions", nargs="+", default=["x", "y", "z"])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--cycles", type=int, default=5, help="last cycles analysed")
+    ap.add_argument("--mark", nargs="*", default=[], help="coupled folders to hatch")
+    ap.add_argument("--mark-label", default=None, help="what the hatching means")
+    ap.add_argument("--figure", default=None)
+    args = ap.parse_args()
+    cells = collect(args)
+    print("| gamma_0 | network | flow | G'_1 local | G'_1 HI | G''_1 local | G''_1 HI "
+          "| G'_1 change | G''_1 change | I3/I1 local -> HI | GMRES its / step | from |")
+    print("|---:|---|---|---:|---:|---:|---:|---:|---:|---|---:|---|")
+    for (amp, v, d), c in cells.items():
+        if isinstance(c, str):
+            print(f"| {amp} | {v} | {d} | {c} | | | | | | | | |")
+            continue
+        a, b, root = c
+        its = "-" if not b["gmres"] else f"{float(b['gmres']):.2f}"
+        print(f"| {amp} | {v} | {d} | {a['G1']:.1f} | {b['G1']:.1f} | {a['G2']:.2f} | "
+              f"{b['G2']:.2f} | {b['G1'] / a['G1'] - 1:+.1%} | {b['G2'] / a['G2'] - 1:+.1%} | "
+              f"{a['I31']:.4f} -> {b['I31']:.4f} | {its} | {root} |")
+    for amp in args.amplitudes:
+        g2 = [c[1]["G2"] / c[0]["G2"] - 1 for (a, _, _), c in cells.items()
+              if a == amp and not isinstance(c, str)]
+        g1 = [c[1]["G1"] / c[0]["G1"] - 1 for (a, _, _), c in cells.items()
+              if a == amp and not isinstance(c, str)]
+        if g2:
+            print(f"\ngamma_0 = {amp}: {len(g2)} of {len(VARIANTS) * len(args.directions)} "
+                  f"pairs; G''_1 change {min(g2):+.1%} .. {max(g2):+.1%} (median "
+                  f"{np.median(g2):+.1%}), G'_1 change {min(g1):+.1%} .. {max(g1):+.1%} "
+                  f"(median {np.median(g1):+.1%})")
+    if args.figure:
+        figure(cells, args, Path(args.figure))
+
+
+def figure(cells, args, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fibrenet.io import atomic_path
+
+    n_amp = len(args.amplitudes)
+    fig, axes = plt.subplots(1, n_amp, figsize=(5.2 * n_amp, 3.8), sharey=True)
+    axes = np.atleast_1d(axes)
+    x = np.arange(len(VARIANTS))
+    nd = len(args.directions)
+    w = 0.8 / nd
+    colours = ("C0", "C1", "C2")
+    for ax, amp in zip(axes, args.amplitudes):
+        for k, d in enumerate(args.directions):
+            off = (k - (nd - 1) / 2) * w
+            for i, v in enumerate(VARIANTS):
+                c = cells[amp, v, d]
+                if isinstance(c, str):
+                    ax.text(i + off, 1.0, "no run", rotation=90, ha="center", va="bottom",
+                            fontsize="xx-small", color="0.3")
+                    continue
+                a, b, root = c
+                hatch = "//" if root in args.mark else ""
+                ax.bar(i + off, 100 * (b["G2"] / a["G2"] - 1), w, color=colours[k % 3],
+                       hatch=hatch, edgecolor="k", linewidth=0.4,
+                       label=rf"$G''_1$, flow {d}" if i == 0 else None)
+                ax.plot(i + off, 100 * (b["G1"] / a["G1"] - 1), "kD", ms=3.5,
+                        label=r"$G'_1$" if (i == 0 and k == 0) else None)
+        ax.axhline(0.0, color="k", linewidth=0.5)
+        ax.set_xticks(x, [LABELS[v] for v in VARIANTS], fontsize="small")
+        ax.set_title(rf"$\gamma_0$ = {float(amp):g}, seed {args.seed}")
+    axes[0].set_ylabel("change with inter-fibre hydrodynamics [%]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    if args.mark:
+        from matplotlib.patches import Patch
+        handles.append(Patch(facecolor="w", edgecolor="k", hatch="//"))
+        labels.append(args.mark_label or ", ".join(Path(m).name for m in args.mark))
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize="small",
+               frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120, format=out.suffix.lstrip("."))
+    plt.close(fig)
+    print(f"\nwrote {out}")
+
+
+if __name__ == "__main__":
+    main()
