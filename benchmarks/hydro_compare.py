@@ -29,8 +29,23 @@ from steric_dt_study import moduli
 VARIANTS = ("single_lp10", "single_lp5", "single_lp2", "double_10_2", "double_10_5")
 
 
+def run_path(root, variant, amplitude, direction, seed) -> Path:
+    """The workflow's file of one run under the results folder ``root``."""
+    return (Path(root) / "runs" / variant / f"gamma{float(amplitude)}" / direction
+            / f"seed{seed}.nc")
+
+
+def first_run(roots, variant, amplitude, direction, seed):
+    """(path, root) of the run in the first of ``roots`` that has it, or None."""
+    for root in roots:
+        path = run_path(root, variant, amplitude, direction, seed)
+        if path.exists():
+            return path, root
+    return None
+
+
 def read(root, variant, amplitude, direction, seed, n_cycles):
-    path = Path(root) / "runs" / variant / f"gamma{amplitude}" / direction / f"seed{seed}.nc"
+    path = run_path(root, variant, amplitude, direction, seed)
     if not path.exists():
         ckpt = path.with_name(path.name + ".ckpt.npz")
         return "no output (a checkpoint: running or stopped)" if ckpt.exists() else "not run"
