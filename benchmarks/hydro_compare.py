@@ -44,14 +44,43 @@ def first_run(roots, variant, amplitude, direction, seed):
     return None
 
 
+def add_pair_arguments(ap):
+    """The options of the scripts that pair runs without and with the
+    interactions over networks, flows and amplitudes."""
+    ap.add_argument("--local", required=True)
+    ap.add_argument("--coupled", nargs="+", required=True,
+                    help="folders searched in this order for each coupled run")
+    ap.add_argument("--amplitudes", nargs="+", default=["0.05", "1.0"])
+    ap.add_argument("--directions", nargs="+", default=["x", "y", "z"])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--cycles", type=int, default=5, help="last cycles analysed")
+
+
+def run_pairs(args) -> dict:
+    """(amplitude, variant, direction) -> (local run, coupled run), each
+    `first_run`'s (path, root) or None, for the options of
+    `add_pair_arguments`."""
+    return {(amp, v, d): (first_run([args.local], v, amp, d, args.seed),
+                          first_run(args.coupled, v, amp, d, args.seed))
+            for amp in args.amplitudes for v in VARIANTS for d in args.directions}
+
+
 def read(root, variant, amplitude, direction, seed, n_cycles):
-    path = run_path(root, variant, amplitude, direction, seed)
+    """The moduli of one run (`read_run`) under the results folder ``root``."""
+    return read_run(run_path(root, variant, amplitude, direction, seed), amplitude, n_cycles)
+
+
+def read_run(path, amplitude, n_cycles):
+    """G'_1, G''_1, I3/I1 over the last ``n_cycles`` cycles, GMRES iterations
+    per step, wall time and G'_1 per cycle of the run file ``path``; or why
+    there is none."""
+    path = Path(path)
     if not path.exists():
         ckpt = path.with_name(path.name + ".ckpt.npz")
         return "no output (a checkpoint: running or stopped)" if ckpt.exists() else "not run"
     with xr.open_dataset(path) as ds:
         ds = ds.load()
-    g1, g2, i31 = moduli(ds, amplitude, n_cycles)
+    g1, g2, i31 = moduli(ds, float(amplitude), n_cycles)
     return {"G1": g1, "G2": g2, "I31": i31, "gmres": ds.attrs.get("mean_gmres_iterations"),
             "wall": ds.attrs.get("wall_seconds"), "cycles": per_cycle_storage(path)[1]}
 

@@ -22,7 +22,7 @@ import argparse
 import logging
 
 import pandas as pd
-from hydro_compare import VARIANTS, first_run
+from hydro_compare import add_pair_arguments, run_pairs
 
 from fibrenet.analysis.collect import analyse_collection, collect_runs
 from fibrenet.analysis.findings import evaluate, per_run
@@ -30,26 +30,17 @@ from fibrenet.analysis.findings import evaluate, per_run
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--local", required=True)
-    ap.add_argument("--coupled", nargs="+", required=True)
-    ap.add_argument("--amplitudes", nargs="+", default=["0.05", "1.0"])
-    ap.add_argument("--directions", nargs="+", default=["x", "y", "z"])
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--cycles", type=int, default=5, help="last cycles analysed")
+    add_pair_arguments(ap)
     args = ap.parse_args()
     logging.basicConfig(level=logging.WARNING)
     local, coupled, missing, folders = [], [], [], {}
-    for amp in args.amplitudes:
-        for d in args.directions:
-            for v in VARIANTS:
-                a = first_run([args.local], v, amp, d, args.seed)
-                b = first_run(args.coupled, v, amp, d, args.seed)
-                if a is None or b is None:
-                    missing.append(f"{v} {amp} {d}")
-                    continue
-                local.append(a[0])
-                coupled.append(b[0])
-                folders[b[1]] = folders.get(b[1], 0) + 1
+    for (amp, v, d), (a, b) in run_pairs(args).items():
+        if a is None or b is None:
+            missing.append(f"{v} {amp} {d}")
+            continue
+        local.append(a[0])
+        coupled.append(b[0])
+        folders[b[1]] = folders.get(b[1], 0) + 1
     print(f"{len(local)} pairs of runs; coupled runs from "
           + ", ".join(f"{k} ({n})" for k, n in folders.items()))
     if missing:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro_compare import VARIANTS, read
+from hydro_compare import VARIANTS, add_pair_arguments, read, read_run, run_pairs
 
 LABELS = {"single_lp10": r"$l_p$ 10", "single_lp5": r"$l_p$ 5", "single_lp2": r"$l_p$ 2",
           "double_10_2": "double 10/2", "double_10_5": "double 10/5"}
@@ -32,35 +32,22 @@ LABELS = {"single_lp10": r"$l_p$ 10", "single_lp5": r"$l_p$ 5", "single_lp2": r"
 def collect(args):
     """{(amplitude, variant, direction): (local, coupled, folder) or a reason}."""
     cells = {}
-    for amp in args.amplitudes:
-        for v in VARIANTS:
-            for d in args.directions:
-                loc = read(args.local, v, float(amp), d, args.seed, args.cycles)
-                found, reasons = None, []
-                for root in args.coupled:
-                    r = read(root, v, float(amp), d, args.seed, args.cycles)
-                    if isinstance(r, str):
-                        reasons.append(f"{root}: {r}")
-                        continue
-                    found = (r, root)
-                    break
-                if isinstance(loc, str):
-                    cells[amp, v, d] = f"local: {loc}"
-                elif found is None:
-                    cells[amp, v, d] = "; ".join(reasons)
-                else:
-                    cells[amp, v, d] = (loc, *found)
+    for (amp, v, d), (loc, cpl) in run_pairs(args).items():
+        if loc is None:
+            cells[amp, v, d] = "local: " + read(args.local, v, amp, d, args.seed, args.cycles)
+        elif cpl is None:
+            cells[amp, v, d] = "; ".join(
+                f"{root}: {read(root, v, amp, d, args.seed, args.cycles)}"
+                for root in args.coupled)
+        else:
+            cells[amp, v, d] = (read_run(loc[0], amp, args.cycles),
+                                read_run(cpl[0], amp, args.cycles), cpl[1])
     return cells
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--local", required=True)
-    ap.add_argument("--coupled", nargs="+", required=True)
-    ap.add_argument("--amplitudes", nargs="+", default=["0.05", "1.0"])
-    ap.add_argument("--directions", nargs="+", default=["x", "y", "z"])
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--cycles", type=int, default=5, help="last cycles analysed")
+    add_pair_arguments(ap)
     ap.add_argument("--mark", nargs="*", default=[], help="coupled folders to hatch")
     ap.add_argument("--mark-label", default=None, help="what the hatching means")
     ap.add_argument("--figure", default=None)
