@@ -132,8 +132,6 @@ def figure(rows, args, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from fibrenet.io import atomic_path
-
     fig, axes = plt.subplots(1, len(args.amplitudes), figsize=(5.0 * len(args.amplitudes), 3.6))
     axes = np.atleast_1d(axes)
     x = np.arange(len(VARIANTS))
@@ -161,9 +159,18 @@ def figure(rows, args, out):
         ax.set_ylabel(r"first-harmonic moduli [$\mu f$]")
     axes[0].legend(fontsize="x-small", ncol=2)
     fig.tight_layout()
+    save_figure(fig, out, dpi=150)
+
+
+def save_figure(fig, out: Path, dpi: int) -> None:
+    """Write ``fig`` to ``out`` atomically (its format from the suffix) and close it."""
+    import matplotlib.pyplot as plt
+
+    from fibrenet.io import atomic_path
+
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=150, format=out.suffix.lstrip("."))
+        fig.savefig(tmp, dpi=dpi, format=out.suffix.lstrip("."))
     plt.close(fig)
     print(f"\nwrote {out}")
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro_compare import VARIANTS, add_pair_arguments, read, read_run, run_pairs
+from hydro_compare import VARIANTS, add_pair_arguments, read, read_run, run_pairs, save_figure
 
 LABELS = {"single_lp10": r"$l_p$ 10", "single_lp5": r"$l_p$ 5", "single_lp2": r"$l_p$ 2",
           "double_10_2": "double 10/2", "double_10_5": "double 10/5"}
@@ -84,8 +84,6 @@ def figure(cells, args, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from fibrenet.io import atomic_path
-
     n_amp = len(args.amplitudes)
     fig, axes = plt.subplots(1, n_amp, figsize=(5.2 * n_amp, 3.8), sharey=True)
     axes = np.atleast_1d(axes)
@@ -121,11 +119,7 @@ def figure(cells, args, out):
     fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize="small",
                frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.92))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120, format=out.suffix.lstrip("."))
-    plt.close(fig)
-    print(f"\nwrote {out}")
+    save_figure(fig, out, dpi=120)
 
 
 if __name__ == "__main__":
