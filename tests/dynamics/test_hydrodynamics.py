@@ -419,7 +419,7 @@ def test_a_stopped_coupled_step_says_which_model_diverges():
     with pytest.raises(fibrenet.FibreBlowUp, match="moved") as err:
         sim.step()
     assert "without the inter-fibre velocity passes" in str(err.value)
-    assert "reduce dt" not in str(err.value) and err.value.reason in str(err.value)
+    assert "reduce dt" not in str(err.value) and err.value.reason.startswith("a node moved")
     assert sim.step_count == before["step_count"]
     after = sim.get_state()
     assert all(np.array_equal(after[k], before[k]) for k in ("tau", "xmp", "alpha"))

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
 import time as _time
 from dataclasses import dataclass
 
@@ -306,11 +305,11 @@ class HydrodynamicStep:
                 Tx0 = T(x0, trial=False)
             finally:
                 sim.keep_step_system = False
-        except FibreBlowUp:
+        except FibreBlowUp as stop:
             Tx0 = T(x0)
             if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:
                 # the start is the step, and the guard stops it
-                raise self._diagnosed(local_step, state) from None
+                raise self._diagnosed(stop, local_step, state) from None
         r0 = Tx0 - x0
         scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
         beta = math.sqrt(_dot(r0, r0))
@@ -374,19 +373,18 @@ class HydrodynamicStep:
                               f"{opts.rtol:g})")
         try:
             local_step(x, trial=False)
-        except FibreBlowUp:
-            raise self._diagnosed(local_step, state) from None
+        except FibreBlowUp as stop:
+            raise self._diagnosed(stop, local_step, state) from None
         return self._finish(x.reshape(shape), k_done)
 
-    def _diagnosed(self, local_step, state) -> FibreBlowUp:
-        """The guard stopped the step GMRES accepted (the exception being
-        handled).  It is raised again with a hint that says which model
+    def _diagnosed(self, exc, local_step, state) -> FibreBlowUp:
+        """The guard stopped the step GMRES accepted with ``exc``.  It is
+        raised again with a hint that says which model
         diverges: the same step is taken once more without the inter-fibre
         velocity, and if that local step passes the guard, the coupled
         mobility is what diverges (at a close approach of two fibres, where
         smaller time steps do not help), not the time step.  The simulation
         is left in its state before the step."""
-        exc = sys.exc_info()[1]
         sim = self.sim
         try:
             local_step(np.zeros_like(self._u), trial=False)
@@ -401,7 +399,7 @@ class HydrodynamicStep:
             exc.step, exc.time, exc.fibre, exc.reason,
             hint="the same step without the inter-fibre velocity passes, so the coupled "
                  "mobility diverges here (fibres closer than its blobs resolve): larger "
-                 "blobs (hydro_radius) or sterics, not a smaller dt")
+                 "blobs (--hydro-radius) or sterics, not a smaller dt")
 
     def _finish(self, u, iterations):
         """The last local step was taken with ``u`` after ``iterations`` GMRES

@@ -714,12 +714,12 @@ class Simulation:
         forces over the step's motion, with coupling time ``ch``.  With
         ``stress = (r_a, f_lin, other)`` their stresses go into ``other``
         (links in column 0, contacts added to the steric column)."""
+        r_a, f_lin, other = stress if stress is not None else (None, None, None)
         force_impl = np.zeros_like(self._zero_force)
         if nl:
             dforce = self.link_terms.correction(hess_all[:nl], J_all[:nl], self._alpha, ch,
                                                 force_impl)
-            if stress is not None:
-                r_a, f_lin, other = stress
+            if other is not None:
                 other[:, 0] = self.link_terms.stress(r_a, f_lin + dforce, self.groups,
                                                      self.n_groups, self.volume)
         if contact is not None:
@@ -728,11 +728,11 @@ class Simulation:
                                      self._alpha, ch, dfn)
             df = dfn[:, :1] * contact["normal"]        # back from the normal frame
             scatter_pair_forces(contact["fibres"], contact["rows"], df, force_impl)
-            if stress is not None:
+            if other is not None:
                 out = np.zeros((self.n_groups, 3, 3))
                 link_stress_by_group_into(contact["r"], contact["f"] + df, contact["fibres"],
                                           self.groups, 1.0 / self.volume, out)
-                stress[2][:, self._steric_mech] += out
+                other[:, self._steric_mech] += out
         return force_impl
 
     def _finish(self, tau_a, xmp_a, tau_b, xmp_b, theta, h, rate, forces, u_extra, t0):
