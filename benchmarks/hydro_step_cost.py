@@ -13,7 +13,7 @@ local steps per coupled step, and the share of the Ewald sums in it.
 
     NUMBA_NUM_THREADS=1 python benchmarks/hydro_step_cost.py NETWORK.nc --amplitude A \\
         [--ei 6.557] [--local-steps 250] [--warmup 10] [--blocks 4] [--block 5] \\
-        [--rtol 1e-2] [--start previous]
+        [--rtol 1e-2] [--start previous] [--recycle 0]
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rtol", type=float, default=1e-2)
     ap.add_argument("--start", choices=["previous", "extrapolated"], default="previous")
+    ap.add_argument("--recycle", type=int, default=0,
+                    help="GMRES directions kept from earlier steps (Hydrodynamics.recycle)")
     args = ap.parse_args()
     print(f"# {platform.machine()} {platform.processor()}, numba {numba.__version__}, "
           f"{numba.get_num_threads()} thread(s), {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
@@ -49,7 +51,7 @@ def main():
     local = build(net, args.amplitude, ei=args.ei)
     for _ in range(args.local_steps):
         local.step()
-    hyd = Hydrodynamics(args.tol, args.rtol, 100, start=args.start)
+    hyd = Hydrodynamics(args.tol, args.rtol, 100, start=args.start, recycle=args.recycle)
     coupled = build(net, args.amplitude, ei=args.ei, hydrodynamics=hyd)
     coupled.set_state(local.get_state())
     for _ in range(args.warmup):

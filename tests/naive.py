@@ -502,3 +502,11 @@ def link_ends_by_fibre(link_fibres, n_fibres):
     start = np.zeros(n_fibres + 1, dtype=np.int64)
     start[1:] = np.cumsum(np.bincount(flat, minlength=n_fibres))
     return start, np.argsort(flat, kind="stable")
+
+
+def secant_preconditioner(Z, W, v):
+    """The recycled GMRES preconditioner applied to ``v``, densely:
+    ``P^-1 = I + (Z - W) (W^T W)^-1 W^T`` for pairs ``W[j] = A Z[j]`` (rows,
+    linearly independent W's)."""
+    Zc, Wc = np.asarray(Z).T, np.asarray(W).T
+    return v + (Zc - Wc) @ np.linalg.solve(Wc.T @ Wc, Wc.T @ v)

@@ -52,7 +52,7 @@ def _shear(args) -> int:
         fallback_dt=tuple(args.fallback_dt), hydrodynamics=args.hydrodynamics,
         hydro_tol=args.hydro_tol, hydro_rtol=args.hydro_rtol,
         hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
-        hydro_start=args.hydro_start)
+        hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -348,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "inter-fibre velocities (default), or the previous step's velocity "
                         "(further from the answer: less accurate at a loose --hydro-rtol, more "
                         "iterations at a tight one; docs/decisions.md D36)")
+    s.add_argument("--hydro-recycle", type=int, default=0,
+                   help="GMRES directions kept from earlier steps to precondition the next "
+                        "solves (0: none; docs/numerics.md)")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "

@@ -9,6 +9,8 @@ import fibrenet
 from fibrenet.core.chebyshev import discretisation
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics, HydrodynamicStep
 
+import naive
+
 A = 0.008
 MU = 1.0
 #: Hasimoto's constant: a point force F in a simple cubic lattice of side L,
@@ -164,7 +166,7 @@ def test_nearly_parallel_close_fibres_need_blobs_of_twice_the_radius():
     assert low(_dense_system(A, A, 90.0)) > 0.5
 
 
-def _sheared_network(start="previous", rtol=1e-3, tol=1e-4, solver_rtol=None):
+def _sheared_network(start="previous", rtol=1e-3, tol=1e-4, solver_rtol=None, recycle=0):
     from fibrenet.networks.random import random_network
 
     net = random_network(12, box=1.0, n_tangent=6, seed=3, link_cutoff=0.15)
@@ -172,7 +174,7 @@ def _sheared_network(start="previous", rtol=1e-3, tol=1e-4, solver_rtol=None):
         net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
         crosslink_stiffness=800.0, box=1.0, link_scheme="implicit", time_scheme="bdf2",
         flow=fibrenet.OscillatoryShear(1.0), solver_rtol=solver_rtol,
-        hydrodynamics=Hydrodynamics(tol=tol, rtol=rtol, start=start))
+        hydrodynamics=Hydrodynamics(tol=tol, rtol=rtol, start=start, recycle=recycle))
 
 
 @pytest.mark.parametrize("sterics", [False, True])
@@ -240,18 +242,22 @@ def test_coupled_steps_with_the_kept_system_are_those_assembled_anew():
     assert np.abs(Xr - Xa).max() <= 1e-7 * move
 
 
-@pytest.mark.parametrize("start", ["previous", "extrapolated"])
-def test_a_resumed_coupled_run_continues_bit_for_bit(start):
+@pytest.mark.parametrize("start, recycle", [("previous", 0), ("extrapolated", 0),
+                                            ("extrapolated", 6)])
+def test_a_resumed_coupled_run_continues_bit_for_bit(start, recycle):
     """get_state carries the GMRES start (the last u_I, and the one before for
-    the extrapolated start), so a simulation restored from it takes the next
-    coupled steps exactly as the original."""
-    make = lambda: _sheared_network(start)
+    the extrapolated start) and the recycled directions, so a simulation
+    restored from it takes the next coupled steps exactly as the original."""
+    make = lambda: _sheared_network(start, recycle=recycle)
     a = make()
     for _ in range(3):
         a.step()
     state = a.get_state()
     assert np.array_equal(state["hydro_u"], a.hydrodynamics.last_induced)
     assert ("hydro_u_prev" in state) == (start == "extrapolated")
+    assert ("hydro_recycle_z" in state) == (recycle > 0)
+    if recycle:
+        assert 0 < state["hydro_recycle_z"].shape[0] <= recycle
     b = make()
     b.set_state(state)
     its = a.hydrodynamics.gmres_iterations
@@ -264,7 +270,8 @@ def test_a_resumed_coupled_run_continues_bit_for_bit(start):
 def test_options_and_setup_are_checked():
     for bad in (dict(tol=0.0), dict(tol=0.5), dict(rtol=0.0), dict(rtol=1.0),
                 dict(max_iter=0), dict(max_iter=2.5), dict(radius=0.0), dict(radius=-1.0),
-                dict(start="linear")):
+                dict(start="linear"), dict(recycle=-1), dict(recycle=2.0),
+                dict(recycle=True)):
         with pytest.raises(ValueError, match="hydrodynamics"):
             Hydrodynamics(**bad)
     X = fibrenet.straight_fibres(np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0, 0]]), 4)
@@ -278,10 +285,12 @@ def test_options_and_setup_are_checked():
                                              box=1.0), {"tol": 1e-3})
 
 
-def test_sheared_network_step_does_not_depend_on_the_thread_count():
+@pytest.mark.parametrize("recycle", [0, 8])
+def test_sheared_network_step_does_not_depend_on_the_thread_count(recycle):
     """A sheared random network with implicit links: three coupled steps give
-    the same bits on 1 and 2 threads (GMRES inner products in index order,
-    a thread-independent Ewald sum and local step)."""
+    the same bits on 1 and 2 threads (GMRES inner products and the recycled
+    preconditioner in index order, a thread-independent Ewald sum and local
+    step)."""
     import numba
 
     from fibrenet.networks.random import random_network
@@ -296,7 +305,7 @@ def test_sheared_network_step_does_not_depend_on_the_thread_count():
                 net.positions, radius=A, bending_stiffness=1.0, dt=1e-3, links=net.links,
                 crosslink_stiffness=800.0, box=1.0, link_scheme="implicit",
                 time_scheme="bdf2", flow=fibrenet.OscillatoryShear(1.0),
-                hydrodynamics=Hydrodynamics(tol=1e-4, rtol=1e-6))
+                hydrodynamics=Hydrodynamics(tol=1e-4, rtol=1e-6, recycle=recycle))
             stress = [np.concatenate([f.ravel(), o.ravel()]) for f, o in
                       (sim.step() for _ in range(3))]
             out.append((np.array(stress), sim.positions, sim.hydrodynamics.gmres_iterations))
@@ -333,6 +342,74 @@ def test_extrapolated_start_solves_the_same_steps_in_fewer_iterations():
             sim.step()
         its[start] = sim.hydrodynamics.gmres_iterations - i0
     assert its["extrapolated"] <= 0.8 * its["previous"]
+
+
+def test_the_recycled_preconditioner_against_its_dense_form():
+    """`_extend_pairs`, `_factor_pairs` and `_precondition` apply
+    P^-1 = I + (Z - W)(W^T W)^-1 W^T (tests/naive.py) to round-off x
+    cond(W^T W) (about 1e2 here), whether the pairs come at once or in two
+    steps: every kept A z goes back to its z, the complement of span(W) is
+    left alone, a pair whose A z lies in the span of the others is left out,
+    and beyond ``keep`` pairs the oldest go."""
+    from fibrenet.dynamics.hydrodynamics import _extend_pairs, _factor_pairs, _precondition
+
+    rng = np.random.default_rng(11)
+    n, p = 60, 7
+    Amat = np.eye(n) + 0.4 * rng.standard_normal((n, n)) / np.sqrt(n)
+    Z = rng.standard_normal((p, n))
+    W = Z @ Amat.T
+    empty = np.zeros((0, n))
+    v = rng.standard_normal(n)
+    ref = naive.secant_preconditioner(Z, W, v)
+    apply = lambda kept, x: _precondition(kept[0], kept[1], *_factor_pairs(kept[2]), x)
+    at_once = _extend_pairs(empty, empty, np.zeros((0, 0)), Z, W, 20)
+    in_two = _extend_pairs(*_extend_pairs(empty, empty, np.zeros((0, 0)), Z[:3], W[:3], 20),
+                           Z[3:], W[3:], 20)
+    for kept in (at_once, in_two):
+        assert np.array_equal(kept[0], Z) and np.array_equal(kept[1], W)
+        assert np.abs(kept[2] - W @ W.T).max() <= 1e-13 * np.abs(W @ W.T).max()
+        assert np.abs(apply(kept, v) - ref).max() <= 1e-12 * np.abs(ref).max()
+        for j in range(p):
+            assert np.abs(apply(kept, W[j]) - Z[j]).max() <= 1e-12 * np.abs(Z[j]).max()
+        c = v - W.T @ np.linalg.solve(W @ W.T, W @ v)
+        assert np.abs(apply(kept, c) - c).max() <= 1e-12 * np.abs(c).max()
+    # a dependent pair (its A z a combination of others) is left out
+    Z2 = np.vstack([Z, Z[0] + 2 * Z[3]])
+    kept2 = _extend_pairs(empty, empty, np.zeros((0, 0)), Z2, Z2 @ Amat.T, 20)
+    assert _factor_pairs(kept2[2])[0].size == p
+    assert np.abs(apply(kept2, v) - ref).max() <= 1e-10 * np.abs(ref).max()
+    # keep 4: the newest four pairs, in either way of adding them
+    for kept in (_extend_pairs(empty, empty, np.zeros((0, 0)), Z, W, 4),
+                 _extend_pairs(*_extend_pairs(empty, empty, np.zeros((0, 0)), Z[:3], W[:3], 4),
+                               Z[3:], W[3:], 4)):
+        assert np.array_equal(kept[0], Z[3:]) and np.array_equal(kept[1], W[3:])
+        ref4 = naive.secant_preconditioner(Z[3:], W[3:], v)
+        assert np.abs(apply(kept, v) - ref4).max() <= 1e-12 * np.abs(ref4).max()
+
+
+def test_recycled_directions_solve_the_same_steps_in_fewer_iterations():
+    """The recycled preconditioner changes how GMRES reaches rtol, not what it
+    solves: at a tight rtol (GMRES 1e-9, Ewald 1e-10, PCG 1e-12) the
+    positions after 14 steps are those without it within rtol x cond(I - J) x
+    steps, cond about 10: 1e-7 of the motion (measured 1e-11).  Kept
+    directions of the last steps span where the next solve converges
+    slowly: steps 3-14 took 82 GMRES iterations with 20 kept against 118
+    without (asserted: at most 0.8 times)."""
+    out = {}
+    for recycle in (0, 20):
+        sim = _sheared_network("extrapolated", rtol=1e-9, tol=1e-10, solver_rtol=1e-12,
+                               recycle=recycle)
+        X0 = sim.positions
+        for _ in range(2):
+            sim.step()
+        i0 = sim.hydrodynamics.gmres_iterations
+        for _ in range(12):
+            sim.step()
+        out[recycle] = (sim.positions, np.abs(sim.positions - X0).max(),
+                        sim.hydrodynamics.gmres_iterations - i0)
+    (X_plain, move, its_plain), (X_rec, _, its_rec) = out[0], out[20]
+    assert np.abs(X_rec - X_plain).max() <= 1e-7 * move
+    assert its_rec <= 0.8 * its_plain
 
 
 def test_a_trial_local_step_is_not_judged_by_the_divergence_guard():

@@ -216,6 +216,7 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--hydro-rtol", "1"], "hydro_rtol"),
     (["--amplitude", "0.1", "--hydro-radius", "-1"], "hydro_radius"),
     (["--amplitude", "0.1", "--hydro-start", "linear"], "hydro-start"),
+    (["--amplitude", "0.1", "--hydro-recycle", "-2"], "hydro_recycle"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
@@ -393,7 +394,7 @@ def test_late_options_at_their_default_keep_the_run_identity():
     cfg = ShearConfig(bending_stiffness=[6.557], amplitude=0.05, sterics=True)
     assert cfg.hydro_start == "extrapolated"
     old = {k: v for k, v in asdict(cfg).items()
-           if k not in ("steric_linearise", "relax_dt", "hydro_start")}
+           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(cfg, hydro_start="previous").digest("abc") == cfg.digest("abc")
@@ -403,7 +404,10 @@ def test_late_options_at_their_default_keep_the_run_identity():
     # option existed keeps its identity; the default start is another run
     hi = replace(cfg, hydrodynamics=True, hydro_start="previous")
     old = {k: v for k, v in asdict(hi).items()
-           if k not in ("steric_linearise", "relax_dt", "hydro_start")}
+           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert hi.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(hi, hydro_start="extrapolated").digest("abc") != hi.digest("abc")
+    # recycled GMRES directions: another run with the interactions, none without
+    assert replace(hi, hydro_recycle=30).digest("abc") != hi.digest("abc")
+    assert replace(cfg, hydro_recycle=30).digest("abc") == cfg.digest("abc")

@@ -126,6 +126,13 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     assert res.returncode == 0, res.stderr + res.stdout
     shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
     assert len(shear) == 10 and all("--hydro-start extrapolated " in line for line in shear)
+    assert not any("--hydro-recycle" in line for line in shear)
+    layer.write_text("shear: {hydro_start: extrapolated, hydro_recycle: 30}\n")
+    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
+                    "--configfile", "config/hydrodynamics.yaml", str(layer))
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 10 and all("--hydro-recycle 30" in line for line in shear)
     # the matrix with the interactions switched on and no start named
     layer.write_text("results: results/hi_default\nshear: {hydrodynamics: true}\n")
     res = snakemake(workdir, "-n", "--printshellcmds", "runs", "--configfile", str(layer))

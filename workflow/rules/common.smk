@@ -164,6 +164,7 @@ def shear_options(sh):
            f"--hydro-max-iter {sh.get('hydro_max_iter', 40)}"
            + (f" --hydro-radius {sh['hydro_radius']}" if "hydro_radius" in sh else "")
            + f" --hydro-start {sh.get('hydro_start', 'extrapolated')}"
+           + (f" --hydro-recycle {sh['hydro_recycle']}" if sh.get("hydro_recycle") else "")
            if sh.get("hydrodynamics") else "")
     )
 

@@ -110,6 +110,7 @@ properties:
       hydro_max_iter: {type: integer, minimum: 1, default: 40}
       hydro_radius: {$ref: "#/definitions/positive_number", description: "blob radius of the inter-fibre sum (default 2a)"}
       hydro_start: {type: string, enum: [extrapolated, previous], default: extrapolated, description: "GMRES start of a step: the extrapolation of the last two inter-fibre velocities (more accurate at a loose hydro_rtol) or the previous one"}
+      hydro_recycle: {type: integer, minimum: 0, default: 0, description: "GMRES directions kept from earlier steps to precondition the next solves (0: none)"}
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}

@@ -93,6 +93,17 @@ class Hydrodynamics:
         eigenvalue (a force that does negative work); blobs of 2a keep it
         positive.  Beyond a few radii the sum is the same to
         O(radius^2 / r^2).
+    recycle : int
+        Directions kept from earlier steps' GMRES solves to precondition the
+        next ones (0, the default: none).  Each GMRES iteration applies the
+        system matrix ``A = I - J`` to a direction z; the last ``recycle``
+        pairs ``(z, A z)`` of the solved steps define the right
+        preconditioner ``P^-1 = I + (Z - W) (W^T W)^-1 W^T`` (``W = A Z``),
+        which maps every kept ``A z`` back to its z and leaves the
+        complement of span(W) alone.  The matrix changes little from one
+        step to the next, so the directions in which the last solves
+        converged slowly are nearly solved before GMRES starts.  It changes
+        how GMRES gets to ``rtol``, not what it solves.
     """
 
     tol: float = 1e-3
@@ -100,6 +111,7 @@ class Hydrodynamics:
     max_iter: int = 40
     radius: float | None = None
     start: str = "extrapolated"
+    recycle: int = 0
 
     def __post_init__(self):
         if not (isinstance(self.tol, (int, float)) and 1e-12 <= self.tol <= 1e-1):
@@ -113,6 +125,10 @@ class Hydrodynamics:
         if self.start not in ("previous", "extrapolated"):
             raise ValueError(f"hydrodynamics.start must be 'previous' or 'extrapolated', "
                              f"got {self.start!r}")
+        if (isinstance(self.recycle, bool) or not isinstance(self.recycle, int)
+                or self.recycle < 0):
+            raise ValueError(f"hydrodynamics.recycle must be an integer >= 0, "
+                             f"got {self.recycle!r}")
         if self.radius is not None and not (isinstance(self.radius, (int, float))
                                             and math.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"hydrodynamics.radius must be positive, got {self.radius!r}")
@@ -125,6 +141,86 @@ def _dot(a, b):
     for i in range(a.size):
         s += a[i] * b[i]
     return s
+
+
+@njit(cache=True, error_model="numpy")
+def _extend_pairs(Z, W, gram, Z_new, W_new, keep):
+    """The kept pairs of `Hydrodynamics.recycle` (rows ``W[j] = A Z[j]``,
+    oldest first) with the new ones appended, the oldest beyond ``keep``
+    dropped, and the Gram matrix ``gram[i, j] = W[i] . W[j]`` carried along
+    (the new entries only are computed, each by `_dot`)."""
+    p0, n = W.shape
+    p1 = W_new.shape[0]
+    first = max(0, p0 + p1 - keep)
+    q = p0 + p1 - first
+    Zn = np.empty((q, n))
+    Wn = np.empty((q, n))
+    G = np.empty((q, q))
+    for c in range(first, p0 + p1):
+        Zn[c - first] = Z[c] if c < p0 else Z_new[c - p0]
+        Wn[c - first] = W[c] if c < p0 else W_new[c - p0]
+    for r in range(q):
+        for i in range(r + 1):
+            if r + first < p0:          # both kept: known
+                G[r, i] = G[i, r] = gram[r + first, i + first]
+            else:
+                G[r, i] = G[i, r] = _dot(Wn[r], Wn[i])
+    return Zn, Wn, G
+
+
+@njit(cache=True, error_model="numpy")
+def _factor_pairs(gram):
+    """Cholesky factor of the Gram matrix over the kept pairs, newest first,
+    leaving out a pair whose ``A z`` is within 1e-6 (relative) of the span
+    of the newer ones: ``(order, L)`` with ``L L^T = gram[order][:, order]``."""
+    p = gram.shape[0]
+    order = np.empty(p, dtype=np.int64)
+    L = np.zeros((p, p))
+    q = 0
+    for j in range(p - 1, -1, -1):
+        d = gram[j, j]
+        if d <= 0.0:
+            continue
+        row = np.empty(q)
+        for i in range(q):
+            s = gram[j, order[i]]
+            for k in range(i):
+                s -= row[k] * L[i, k]
+            row[i] = s / L[i, i]
+        piv = d
+        for k in range(q):
+            piv -= row[k] * row[k]
+        if piv <= 1e-12 * d:
+            continue
+        for k in range(q):
+            L[q, k] = row[k]
+        L[q, q] = math.sqrt(piv)
+        order[q] = j
+        q += 1
+    return order[:q].copy(), L[:q, :q].copy()
+
+
+@njit(cache=True, error_model="numpy")
+def _precondition(Z, W, order, L, v):
+    """``P^-1 v = v + (Z - W) (W^T W)^-1 W^T v`` over the kept pairs
+    ``order`` (`_factor_pairs`), in a fixed order."""
+    q = order.size
+    y = np.empty(q)
+    for i in range(q):
+        s = _dot(W[order[i]], v)
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(q - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, q):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
+    z = v.copy()
+    for i in range(q):
+        j = order[i]
+        z += y[i] * (Z[j] - W[j])
+    return z
 
 
 class HydrodynamicStep:
@@ -181,6 +277,10 @@ class HydrodynamicStep:
         self._u = np.zeros((sim.n_fibres, E.shape[1], 3))
         # the coupled velocity of the step before (for the extrapolated start)
         self._u_prev = None
+        # the recycled pairs (`_extend_pairs`), oldest first, and their Gram
+        # matrix; replaced, never changed in place, so states can share them
+        self._rz = self._rw = np.zeros((0, self._u.size))
+        self._gram = np.zeros((0, 0))
         self.gmres_iterations = 0
         self.local_steps = 0
         self.steps = 0
@@ -201,6 +301,10 @@ class HydrodynamicStep:
         state = {"hydro_u": self._u.copy()}
         if self.options.start == "extrapolated" and self._u_prev is not None:
             state["hydro_u_prev"] = self._u_prev.copy()
+        if self.options.recycle:
+            state["hydro_recycle_z"] = self._rz
+            state["hydro_recycle_w"] = self._rw
+            state["hydro_recycle_gram"] = self._gram
         return state
 
     def set_state(self, state) -> None:
@@ -217,6 +321,20 @@ class HydrodynamicStep:
         if self.options.start == "extrapolated" and "hydro_u_prev" in state:
             self._u_prev = np.asarray(state["hydro_u_prev"], dtype=float).reshape(
                 self._u.shape).copy()
+        self._rz = self._rw = np.zeros((0, self._u.size))
+        self._gram = np.zeros((0, 0))
+        if self.options.recycle and "hydro_recycle_z" in state:
+            rz = np.asarray(state["hydro_recycle_z"], dtype=float)
+            rw = np.asarray(state["hydro_recycle_w"], dtype=float)
+            gram = np.asarray(state["hydro_recycle_gram"], dtype=float)
+            p = rz.shape[0] if rz.ndim == 2 else -1
+            if (rz.ndim != 2 or rz.shape[1] != self._u.size or rw.shape != rz.shape
+                    or gram.shape != (p, p)):
+                raise ValueError(f"state: hydro_recycle_z/w/gram of shapes {rz.shape}/"
+                                 f"{rw.shape}/{gram.shape}, this simulation has (k, "
+                                 f"{self._u.size}) and (k, k)")
+            first = max(0, p - self.options.recycle)
+            self._rz, self._rw, self._gram = rz[first:], rw[first:], gram[first:, first:]
         self.last_induced = self._u
 
     @property
@@ -319,7 +437,14 @@ class HydrodynamicStep:
             return self._finish(x0.reshape(shape), 0)
         m = opts.max_iter
         n = x0.size
+        recycle = opts.recycle > 0
+        if recycle and self._rz.shape[0]:
+            order, L = _factor_pairs(self._gram)
+        else:
+            order, L = np.zeros(0, dtype=np.int64), np.zeros((0, 0))
         Q = np.empty((m + 1, n))
+        Zs = np.empty((m, n))       # the preconditioned directions P^-1 Q[k]
+        AZ = np.empty((m, n))       # and A applied to them
         H = np.zeros((m + 1, m))
         Hraw = np.zeros((m + 1, m))
         cs = np.zeros(m)
@@ -330,8 +455,13 @@ class HydrodynamicStep:
         k_done = 0
         converged = False
         for k in range(m):
-            # J v = T(x0 + v) - T(x0); the system matrix is I - J
-            w = Q[k] - (T(x0 + Q[k]) - Tx0)
+            # J v = T(x0 + v) - T(x0); the system matrix is I - J, right
+            # preconditioned by the recycled P^-1 (the identity without)
+            z = _precondition(self._rz, self._rw, order, L, Q[k]) if order.size else Q[k]
+            Zs[k] = z
+            w = z - (T(x0 + z) - Tx0)
+            AZ[k] = w
+            w = w.copy()
             for i in range(k + 1):                      # modified Gram-Schmidt
                 H[i, k] = _dot(Q[i], w)
                 w -= H[i, k] * Q[i]
@@ -361,7 +491,7 @@ class HydrodynamicStep:
             y[i] = (e[i] - _dot(H[i, i + 1:k_done].copy(), y[i + 1:k_done].copy())) / H[i, i]
         x = x0.copy()
         for i in range(k_done):
-            x += y[i] * Q[i]
+            x += y[i] * Zs[i]
         self.last_residual = abs(e[k_done]) / scale
         self.last_hessenberg = Hraw[:k_done + 1, :k_done].copy()
         if not converged:
@@ -375,6 +505,9 @@ class HydrodynamicStep:
             local_step(x, trial=False)
         except FibreBlowUp as stop:
             raise self._diagnosed(stop, local_step, state) from None
+        if recycle:
+            self._rz, self._rw, self._gram = _extend_pairs(
+                self._rz, self._rw, self._gram, Zs[:k_done], AZ[:k_done], opts.recycle)
         return self._finish(x.reshape(shape), k_done)
 
     def _diagnosed(self, exc, local_step, state) -> FibreBlowUp:

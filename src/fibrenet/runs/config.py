@@ -17,7 +17,8 @@ __all__ = ["ShearConfig"]
 #: options added after runs existed, with the value those runs used: a run at
 #: that value keeps the digest it had before the option existed (for
 #: ``hydro_start`` this is not today's default, "extrapolated")
-_LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous"}
+_LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous",
+                  "hydro_recycle": 0}
 
 
 @dataclass
@@ -90,10 +91,11 @@ class ShearConfig:
         sheared Ewald sum over the other fibres and the images, coupled by
         GMRES) in every step, the zero-strain relaxation included; off: each
         fibre's own slender-body mobility only, as the paper.
-        ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter``, ``hydro_radius``
-        and ``hydro_start`` are its ``tol``, ``rtol``, ``max_iter``,
-        ``radius`` (None: twice the fibre radius) and ``start`` (the GMRES
-        start of a step: "previous" or "extrapolated").
+        ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter``, ``hydro_radius``,
+        ``hydro_start`` and ``hydro_recycle`` are its ``tol``, ``rtol``,
+        ``max_iter``, ``radius`` (None: twice the fibre radius), ``start``
+        (the GMRES start of a step: "previous" or "extrapolated") and
+        ``recycle`` (GMRES directions kept from earlier steps).
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -127,6 +129,7 @@ class ShearConfig:
     hydro_max_iter: int = Hydrodynamics.max_iter
     hydro_radius: float | None = None
     hydro_start: str = Hydrodynamics.start
+    hydro_recycle: int = Hydrodynamics.recycle
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -193,7 +196,7 @@ class ShearConfig:
         (the ``hydro_*`` values are checked either way)."""
         try:
             options = Hydrodynamics(self.hydro_tol, self.hydro_rtol, self.hydro_max_iter,
-                                    self.hydro_radius, self.hydro_start)
+                                    self.hydro_radius, self.hydro_start, self.hydro_recycle)
         except ValueError as exc:
             raise ValueError(str(exc).replace("hydrodynamics.", "hydro_")) from None
         return options if self.hydrodynamics else None
@@ -210,11 +213,12 @@ class ShearConfig:
 
         Options added after runs existed (`_LATE_DEFAULTS`) are left out at
         the value those runs used, so a run that does not use them keeps its
-        identity; ``hydro_start`` is also left out while ``hydrodynamics`` is
-        off, where it does nothing."""
+        identity; ``hydro_start`` and ``hydro_recycle`` are also left out
+        while ``hydrodynamics`` is off, where they do nothing."""
         cfg = {k: v for k, v in asdict(self).items()
                if not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
         if not self.hydrodynamics:
             cfg.pop("hydro_start", None)
+            cfg.pop("hydro_recycle", None)
         blob = json.dumps({"config": cfg, "network": network_digest}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
