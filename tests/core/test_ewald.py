@@ -70,10 +70,10 @@ def test_wave_kernel_equals_quadrature(alpha):
 @pytest.mark.parametrize("alpha", [1e-3, 0.1, 0.3, 0.49, 0.51, 2.0])
 def test_near_field_table_equals_the_wave_kernel(alpha):
     """The near field evaluates w from a piecewise Chebyshev table (intervals
-    of 1/(4 xi), degree 11; interpolation error about 2e-17 of w's size, so
+    of 1/(16 xi), degree 7; interpolation error about 6e-16 of w's size, so
     round-off rules): on 20000 random and 2001 even radii in [0, r_c] at tol
     1e-3 and 1e-12, A_w and (B_w / r^2) r^2 equal `_wave_ab` within 1e-13 of
-    max|A_w| (measured 2-5e-15), branch changes of `_wave_ab` included."""
+    max|A_w| (measured 2e-15 to 1.6e-14, the largest at xi a = 2), branch changes of `_wave_ab` included."""
     xi = 7.0
     a = alpha / xi
     cA, cB, nu = _series_coefficients(alpha)
