@@ -107,37 +107,32 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     GMRES start is passed with the inter-fibre options: the layer keeps the
     previous velocity (as its runs were made), a layer without a start gets
     the default extrapolation."""
-    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
-                    "--configfile", "config/hydrodynamics.yaml")
-    assert res.returncode == 0, res.stderr + res.stdout
-    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    def plan(target, *configs):
+        res = snakemake(workdir, "-n", "--printshellcmds", target, "--configfile", *configs)
+        assert res.returncode == 0, res.stderr + res.stdout
+        return res.stdout, [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+
+    findings = "results/hydrodynamics/matrix_findings.csv"
+    stdout, shear = plan(findings, "config/hydrodynamics.yaml")
     assert len(shear) == 10
     assert all("--cycles 6 " in line and "--direction x " in line
                and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100"
                in line and "results/hydrodynamics/runs/" in line for line in shear)
     # on the network of the matrix without sterics, as that matrix's runs
     assert all("--no-sterics " in line and "--fallback-dt" not in line for line in shear)
-    assert "--binding-site-width 0.0625 --window-rule two_ell --dt 2.5e-05 " in res.stdout
+    assert "--binding-site-width 0.0625 --window-rule two_ell --dt 2.5e-05 " in stdout
     assert all("--hydro-max-iter 100 --hydro-start previous " in line for line in shear)
     layer = tmp_path / "start.yaml"
     layer.write_text("shear: {hydro_start: extrapolated}\n")
-    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
-                    "--configfile", "config/hydrodynamics.yaml", str(layer))
-    assert res.returncode == 0, res.stderr + res.stdout
-    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    _, shear = plan(findings, "config/hydrodynamics.yaml", str(layer))
     assert len(shear) == 10 and all("--hydro-start extrapolated " in line for line in shear)
     assert not any("--hydro-recycle" in line for line in shear)
     layer.write_text("shear: {hydro_start: extrapolated, hydro_recycle: 30}\n")
-    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydrodynamics/matrix_findings.csv",
-                    "--configfile", "config/hydrodynamics.yaml", str(layer))
-    assert res.returncode == 0, res.stderr + res.stdout
-    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    _, shear = plan(findings, "config/hydrodynamics.yaml", str(layer))
     assert len(shear) == 10 and all("--hydro-recycle 30" in line for line in shear)
     # the matrix with the interactions switched on and no start named
     layer.write_text("results: results/hi_default\nshear: {hydrodynamics: true}\n")
-    res = snakemake(workdir, "-n", "--printshellcmds", "runs", "--configfile", str(layer))
-    assert res.returncode == 0, res.stderr + res.stdout
-    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    _, shear = plan("runs", str(layer))
     assert len(shear) == 90 and all("--hydro-start extrapolated " in line for line in shear)
     matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
     assert matrix.returncode == 0, matrix.stderr + matrix.stdout
