@@ -258,6 +258,9 @@ def test_a_resumed_coupled_run_continues_bit_for_bit(start, recycle):
     assert ("hydro_recycle_z" in state) == (recycle > 0)
     if recycle:
         assert 0 < state["hydro_recycle_z"].shape[0] <= recycle
+        bad = dict(state, hydro_recycle_gram=state["hydro_recycle_gram"][:-1])
+        with pytest.raises(ValueError, match="hydro_recycle"):
+            make().set_state(bad)
     b = make()
     b.set_state(state)
     its = a.hydrodynamics.gmres_iterations
@@ -377,7 +380,7 @@ def test_the_recycled_preconditioner_against_its_dense_form():
     Z2 = np.vstack([Z, Z[0] + 2 * Z[3]])
     kept2 = _extend_pairs(empty, empty, np.zeros((0, 0)), Z2, Z2 @ Amat.T, 20)
     assert _factor_pairs(kept2[2])[0].size == p
-    assert np.abs(apply(kept2, v) - ref).max() <= 1e-10 * np.abs(ref).max()
+    assert np.abs(apply(kept2, v) - ref).max() <= 1e-12 * np.abs(ref).max()
     # keep 4: the newest four pairs, in either way of adding them
     for kept in (_extend_pairs(empty, empty, np.zeros((0, 0)), Z, W, 4),
                  _extend_pairs(*_extend_pairs(empty, empty, np.zeros((0, 0)), Z[:3], W[:3], 4),

@@ -281,8 +281,8 @@ def _near_field(W, forces, nc0, nc1, nc2, cell_of, start, order, box, g, a, r_cu
     ``forces`` and ``out`` are read only by the sum, ``index``, ``src`` and
     ``coef`` only by the other two passes.  ``Wc`` is ``W[order]``, and in
     the sum ``forces`` are in that order too (``forces[order]``), so that
-    the sources of a cell are read contiguously (6-9% faster a pass than
-    through ``order``); the terms and their order are the same."""
+    the sources of a cell are read contiguously; the terms and their order
+    are the same as through ``order``."""
     rc2 = r_cut * r_cut
     for i in prange(W.shape[0]):
         c = cell_of[i]

@@ -292,7 +292,8 @@ class HydrodynamicStep:
         self.ewald_seconds = 0.0
         self.local_seconds = 0.0
         #: the Arnoldi Hessenberg matrix of the last GMRES solve (k + 1, k):
-        #: its square part's eigenvalues are Ritz values of I - J
+        #: its square part's eigenvalues are Ritz values of I - J (of
+        #: (I - J) P^-1 with recycled directions)
         self.last_hessenberg = np.zeros((1, 0))
 
     def get_state(self) -> dict:
@@ -443,8 +444,10 @@ class HydrodynamicStep:
         else:
             order, L = np.zeros(0, dtype=np.int64), np.zeros((0, 0))
         Q = np.empty((m + 1, n))
-        Zs = np.empty((m, n))       # the preconditioned directions P^-1 Q[k]
-        AZ = np.empty((m, n))       # and A applied to them
+        # with recycling: the preconditioned directions P^-1 Q[k] and A applied
+        # to them (the next steps' pairs); without, the directions are Q's
+        Zs = np.empty((m, n)) if recycle else Q
+        AZ = np.empty((m, n)) if recycle else None
         H = np.zeros((m + 1, m))
         Hraw = np.zeros((m + 1, m))
         cs = np.zeros(m)
@@ -458,10 +461,10 @@ class HydrodynamicStep:
             # J v = T(x0 + v) - T(x0); the system matrix is I - J, right
             # preconditioned by the recycled P^-1 (the identity without)
             z = _precondition(self._rz, self._rw, order, L, Q[k]) if order.size else Q[k]
-            Zs[k] = z
             w = z - (T(x0 + z) - Tx0)
-            AZ[k] = w
-            w = w.copy()
+            if recycle:
+                Zs[k] = z
+                AZ[k] = w
             for i in range(k + 1):                      # modified Gram-Schmidt
                 H[i, k] = _dot(Q[i], w)
                 w -= H[i, k] * Q[i]
