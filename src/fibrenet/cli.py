@@ -102,16 +102,13 @@ def _collect(args) -> int:
 
 
 def _analyse(args) -> int:
-    import xarray as xr
-
     from .analysis.collect import analyse_collection, metrics_table
-    from .io import atomic_write_dataset, prepare_output
+    from .io import atomic_write_dataset, prepare_output, read_dataset
 
     prepare_output(args.out, inputs=[("runs", args.runs)])
     if args.csv:
         prepare_output(args.csv, "csv", inputs=[("runs", args.runs), ("out", args.out)])
-    with xr.open_dataset(args.runs) as runs:
-        analysis = analyse_collection(runs.load(), n_cycles=args.cycles)
+    analysis = analyse_collection(read_dataset(args.runs, "runs"), n_cycles=args.cycles)
     atomic_write_dataset(analysis, args.out)
     if args.csv:
         from .io import atomic_path
@@ -123,10 +120,9 @@ def _analyse(args) -> int:
 
 def _findings(args) -> int:
     import pandas as pd
-    import xarray as xr
 
     from .analysis.findings import findings_table
-    from .io import atomic_path, prepare_output
+    from .io import atomic_path, prepare_output, read_dataset
 
     labels = args.labels or [str(p) for p in args.analyses]
     if len(labels) != len(args.analyses):
@@ -141,8 +137,7 @@ def _findings(args) -> int:
         prepare_output(args.per_run, "per-run", inputs=inputs + [("out", args.out)])
     analyses = {}
     for label, path in zip(labels, args.analyses):
-        with xr.open_dataset(path) as ds:
-            analyses[label] = ds.load()
+        analyses[label] = read_dataset(path, "analysis")
     table = findings_table(analyses)
     table.index.name = "label"
     with atomic_path(args.out) as tmp:

@@ -10,7 +10,9 @@ from one still being written, and removes it (`remove_stale_temporaries`).
 
 `prepare_output` is the one check before a command writes anything: the
 folder exists, the target is not one of the command's inputs, and stale
-temporaries of the target are gone.
+temporaries of the target are gone.  `read_dataset` is the one way a
+command reads a netCDF input: a missing, foreign or damaged file is bad
+input (ValueError naming the file), never an I/O or internal error.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ import numpy as np
 import xarray as xr
 
 __all__ = ["atomic_path", "atomic_write_dataset", "atomic_savez", "check_out_folder",
-           "prepare_output", "remove_stale_temporaries", "OutputError"]
+           "prepare_output", "read_dataset", "remove_stale_temporaries", "require",
+           "OutputError"]
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +45,37 @@ _FULL_DISK_BYTES = 1 << 20
 
 class OutputError(OSError):
     """An output could not be written (the message names the file and the cause)."""
+
+
+def read_dataset(path, field: str) -> xr.Dataset:
+    """The netCDF file ``path``, loaded into memory and closed.
+
+    Raises
+    ------
+    ValueError
+        If there is no file at ``path``, or it is not a readable netCDF file
+        (text, empty, truncated, damaged); the message names ``field`` and
+        the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        what = "is a folder" if path.is_dir() else "does not exist"
+        raise ValueError(f"{field}: {str(path)!r} {what}")
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return ds.load()
+    except Exception as exc:                   # not netCDF, truncated, HDF errors
+        raise ValueError(f"{field}: {str(path)!r} is not a readable netCDF file "
+                         f"({type(exc).__name__}: {' '.join(str(exc).split())})") from None
+
+
+def require(ds: xr.Dataset, names, field: str, producer: str) -> None:
+    """ValueError naming ``field`` and ``producer`` unless ``ds`` holds every
+    variable or coordinate of ``names``."""
+    missing = [n for n in names if n not in ds.variables]
+    if missing:
+        raise ValueError(f"{field}: lacks {', '.join(missing)} (is it the output of "
+                         f"{producer}?)")
 
 
 def check_out_folder(path, field: str = "out") -> Path:

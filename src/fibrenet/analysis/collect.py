@@ -28,6 +28,7 @@ from .signatures import normal_stress_harmonics, signature_metrics, subnetwork_s
 from ..networks.connectivity import connectivity
 from ..provenance import provenance
 from ..dynamics.datasets import MECHANISMS
+from ..io import read_dataset, require
 from ..runs.frame import relabel_tensor
 from ..units import scaled, to_cf, unit_label
 from .variance import variance_decomposition
@@ -112,10 +113,7 @@ def collect_runs(paths, workflow_config: dict | None = None) -> xr.Dataset:
     runs = {}
     time = None
     for p in paths:
-        if not p.exists():
-            raise ValueError(f"runs: {p} does not exist")
-        with xr.open_dataset(p) as ds:
-            ds = ds.load()
+        ds = read_dataset(p, "runs")
         key = _run_key(ds, p)
         if key in runs:
             raise ValueError(f"runs: {p} duplicates run {key}")
@@ -259,6 +257,7 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     for), ``run_id`` "<id a>+<id b>" and the other fields of single a.
     """
     wall0 = _time.perf_counter()
+    require(runs, ("time", "shear_stress", "stress"), "runs", "fibrenet collect")
     freq = float(runs.attrs.get("frequency", 1.0))
     t = runs.time.values
     dt = t[1] - t[0]

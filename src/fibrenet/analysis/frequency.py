@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from .rheology import fourier_coefficients, laos_metrics
+from ..io import read_dataset
 from ..provenance import provenance
 from ..units import scaled, to_cf
 
@@ -43,13 +44,7 @@ _VARIABLES = {
 
 
 def _read_run(path: Path) -> xr.Dataset:
-    if not path.exists():
-        raise ValueError(f"runs: {path} does not exist")
-    try:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"runs: {path} is not a readable netCDF file ({exc})") from None
+    ds = read_dataset(path, "runs")
     missing = [k for k in REQUIRED if k not in ds.attrs]
     if missing:
         raise ValueError(f"runs: {path} lacks attribute(s) {', '.join(missing)} "

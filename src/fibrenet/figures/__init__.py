@@ -23,7 +23,7 @@ matplotlib.use("Agg")
 
 import xarray as xr  # noqa: E402
 
-from ..io import atomic_path  # noqa: E402
+from ..io import atomic_path, read_dataset, require  # noqa: E402
 
 FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajous_mechanism",
            "normal")
@@ -66,13 +66,14 @@ def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) ->
 
     wall0 = time.perf_counter()
     module = importlib.import_module(f"fibrenet.figures.fig{name}")
-    with xr.open_dataset(runs_path) as runs, xr.open_dataset(analysis_path) as analysis:
-        runs.load()
-        analysis.load()
-        log.info("figure %s from %s (%s) and %s (%s)", name, runs_path,
-                 _sizes(runs), analysis_path, _sizes(analysis))
-        with atomic_path(out_path, suffix=suffix) as tmp:
-            module.plot(runs, analysis, tmp)
+    runs = read_dataset(runs_path, "runs")
+    require(runs, ("time", "shear_stress", "stress"), "runs", "fibrenet collect")
+    analysis = read_dataset(analysis_path, "analysis")
+    require(analysis, ("I3_I1",), "analysis", "fibrenet analyse")
+    log.info("figure %s from %s (%s) and %s (%s)", name, runs_path,
+             _sizes(runs), analysis_path, _sizes(analysis))
+    with atomic_path(out_path, suffix=suffix) as tmp:
+        module.plot(runs, analysis, tmp)
     log.info("wrote %s (%d bytes) in %.1f s", out_path, os.path.getsize(out_path),
              time.perf_counter() - wall0)
 

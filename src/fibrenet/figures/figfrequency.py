@@ -14,7 +14,7 @@ import os
 import numpy as np
 import xarray as xr
 
-from ..io import atomic_path
+from ..io import atomic_path, read_dataset
 from . import check_figure_path
 from . import _style as st
 
@@ -73,8 +73,7 @@ def make_frequency_figure(sweep_path, out_path) -> None:
         frequency and amplitude dimensions.
     """
     out_path, suffix = check_figure_path(out_path)
-    with xr.open_dataset(sweep_path) as sweep:
-        sweep.load()
+    sweep = read_dataset(sweep_path, "sweep")
     missing = [d for d in ("frequency", "amplitude") if d not in sweep.dims]
     if missing or "G1_storage" not in sweep:
         raise ValueError(f"{sweep_path}: not a frequency sweep of fibrenet frequency "
