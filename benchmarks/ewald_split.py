@@ -23,38 +23,24 @@ same tol, in interleaved rounds (median of ``--rounds``):
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 
-import numba
 import numpy as np
 
 from fibrenet.core.ewald import EwaldOperator, ewald_parameters
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics
-from fibrenet.networks.network import Network
-from hydro_estimate import build
+from hydro_estimate import add_network_arguments, local_then_coupled, machine_line
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("network")
-    ap.add_argument("--amplitude", type=float, required=True)
-    ap.add_argument("--ei", type=float, nargs="+", default=[6.557])
-    ap.add_argument("--local-steps", type=int, default=250)
+    add_network_arguments(ap)
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 1.2, 1.4, 1.6])
     ap.add_argument("--tol", type=float, default=1e-3)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    print(f"# {platform.machine()} {platform.processor()}, numba {numba.__version__}, "
-          f"{numba.get_num_threads()} thread(s), "
-          f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
-    net = Network.load(args.network)
-    local = build(net, args.amplitude, ei=args.ei)
-    for _ in range(args.local_steps):
-        local.step()
-    sim = build(net, args.amplitude, ei=args.ei,
-                hydrodynamics=Hydrodynamics(args.tol, 1e-2, 100, start="extrapolated"))
-    sim.set_state(local.get_state())
+    print(machine_line())
+    _, sim = local_then_coupled(args, Hydrodynamics(args.tol, 1e-2, 100, start="extrapolated"))
     for _ in range(3):
         sim.step()
     hs = sim.hydrodynamics

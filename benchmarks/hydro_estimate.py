@@ -41,6 +41,39 @@ from fibrenet.networks.network import Network
 from fibrenet.runs.frame import relabel
 
 
+def add_network_arguments(ap, local_steps=250):
+    """The options of the scripts that shear one network with the local model
+    first: the network file, ``--amplitude``, ``--ei``, ``--local-steps``."""
+    ap.add_argument("network")
+    ap.add_argument("--amplitude", type=float, required=True)
+    ap.add_argument("--ei", type=float, nargs="+", default=[6.557])
+    ap.add_argument("--local-steps", type=int, default=local_steps)
+
+
+def local_then_coupled(args, hydrodynamics):
+    """(local, coupled): the network ``args.network`` sheared with the local
+    model for ``args.local_steps``, and a simulation with ``hydrodynamics``
+    started from that state (options of `add_network_arguments`)."""
+    net = Network.load(args.network)
+    local = build(net, args.amplitude, ei=args.ei)
+    for _ in range(args.local_steps):
+        local.step()
+    coupled = build(net, args.amplitude, ei=args.ei, hydrodynamics=hydrodynamics)
+    coupled.set_state(local.get_state())
+    return local, coupled
+
+
+def machine_line() -> str:
+    """A comment line naming the machine, numba, its threads and the time."""
+    import platform
+
+    import numba
+
+    return (f"# {platform.machine()} {platform.processor()}, numba {numba.__version__}, "
+            f"{numba.get_num_threads()} thread(s), "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+
+
 def build(net, amplitude, ei=6.557, dt=2e-3, hydrodynamics=None, direction="x"):
     """The workflow's shear of ``net`` (BDF2, implicit links, K_c = 800, finite
     part, EI ``ei``: one value, or one per subnetwork label), optionally with

@@ -19,23 +19,17 @@ local steps per coupled step, and the share of the Ewald sums in it.
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 
-import numba
 import numpy as np
 
 from fibrenet.dynamics.hydrodynamics import Hydrodynamics
-from fibrenet.networks.network import Network
-from hydro_estimate import build
+from hydro_estimate import add_network_arguments, local_then_coupled, machine_line
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("network")
-    ap.add_argument("--amplitude", type=float, required=True)
-    ap.add_argument("--ei", type=float, nargs="+", default=[6.557])
-    ap.add_argument("--local-steps", type=int, default=250)
+    add_network_arguments(ap)
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--blocks", type=int, default=4)
     ap.add_argument("--block", type=int, default=5)
@@ -45,15 +39,9 @@ def main():
     ap.add_argument("--recycle", type=int, default=0,
                     help="GMRES directions kept from earlier steps (Hydrodynamics.recycle)")
     args = ap.parse_args()
-    print(f"# {platform.machine()} {platform.processor()}, numba {numba.__version__}, "
-          f"{numba.get_num_threads()} thread(s), {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
-    net = Network.load(args.network)
-    local = build(net, args.amplitude, ei=args.ei)
-    for _ in range(args.local_steps):
-        local.step()
+    print(machine_line())
     hyd = Hydrodynamics(args.tol, args.rtol, 100, start=args.start, recycle=args.recycle)
-    coupled = build(net, args.amplitude, ei=args.ei, hydrodynamics=hyd)
-    coupled.set_state(local.get_state())
+    local, coupled = local_then_coupled(args, hyd)
     for _ in range(args.warmup):
         coupled.step()
     hs = coupled.hydrodynamics
