@@ -139,6 +139,28 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     assert "--hydro" not in matrix.stdout
 
 
+def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdir):
+    """config/hydro_sterics.yaml: the matrix's model (sterics after the
+    relaxation, the fallback step, 5 ends per site, 8 cycles) with the
+    inter-fibre hydrodynamics, seed 1 in flow x, into results/hydro_sterics."""
+    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydro_sterics/matrix_findings.csv",
+                    "--configfile", "config/hydro_sterics.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    lines = res.stdout.splitlines()
+    shear = [line for line in lines if "fibrenet shear " in line]
+    assert len(shear) == 10
+    assert all("--cycles 8 " in line and "--direction x " in line
+               and "--sterics --steric-eps0 10.0 --steric-scheme implicit --relax-time 0.1 "
+               in line and "--fallback-dt 0.001 " in line
+               and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100 "
+               "--hydro-start extrapolated " in line
+               and "results/hydro_sterics/runs/" in line and "/seed1.nc" in line
+               for line in shear)
+    generate = [line for line in lines if "fibrenet generate " in line]
+    assert len(generate) == 1
+    assert "--binding-site-width 0.1 " in generate[0] and "--dt 5e-05 " in generate[0]
+
+
 def test_predicted_layer_plans_the_matrix_with_the_second_order_contacts(workdir):
     """config/predicted.yaml: the 90 runs of the matrix with the contacts
     linearised again at each step's first solution and the relaxation at
