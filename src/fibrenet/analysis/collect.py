@@ -241,6 +241,15 @@ def _network_arrays(networks: dict, seeds: list) -> xr.Dataset:
     }, coords={"seed": seeds, "xyz": ["x", "y", "z"]})
 
 
+#: what every dataset of `collect_runs` holds and its readers need
+COLLECTION_VARIABLES = ("time", "shear_stress", "stress")
+
+
+def check_collection(runs: xr.Dataset) -> None:
+    """ValueError naming what ``runs`` lacks of a `collect_runs` dataset."""
+    require(runs, COLLECTION_VARIABLES, "runs", "fibrenet collect")
+
+
 def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -> xr.Dataset:
     """Fourier and LAOS analysis of every run, plus the hypothesised doubles.
 
@@ -257,7 +266,7 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     for), ``run_id`` "<id a>+<id b>" and the other fields of single a.
     """
     wall0 = _time.perf_counter()
-    require(runs, ("time", "shear_stress", "stress"), "runs", "fibrenet collect")
+    check_collection(runs)
     freq = float(runs.attrs.get("frequency", 1.0))
     t = runs.time.values
     dt = t[1] - t[0]

@@ -23,6 +23,7 @@ matplotlib.use("Agg")
 
 import xarray as xr  # noqa: E402
 
+from ..analysis.collect import check_collection  # noqa: E402
 from ..io import atomic_path, read_dataset, require  # noqa: E402
 
 FIGURES = ("2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "sweep", "lissajous_mechanism",
@@ -67,7 +68,7 @@ def make_figure(name: str, runs_path: str, analysis_path: str, out_path: str) ->
     wall0 = time.perf_counter()
     module = importlib.import_module(f"fibrenet.figures.fig{name}")
     runs = read_dataset(runs_path, "runs")
-    require(runs, ("time", "shear_stress", "stress"), "runs", "fibrenet collect")
+    check_collection(runs)
     analysis = read_dataset(analysis_path, "analysis")
     require(analysis, ("I3_I1",), "analysis", "fibrenet analyse")
     log.info("figure %s from %s (%s) and %s (%s)", name, runs_path,
