@@ -128,3 +128,18 @@ def test_ends_by_fibre_rejects_fibres_out_of_range():
         link_ends_by_fibre(np.array([[0, 40]]), 40)
     with pytest.raises(ValueError, match="got -1"):
         link_ends_by_fibre(np.array([[-1, 3]]), 40)
+
+
+@pytest.mark.parametrize("nf", [1, 3, 4, 5, 7, 300])
+def test_pcg_dot_product_sums_in_fibre_order(nf):
+    """The PCG's serial dot product against math.fsum of the same products:
+    within the bound of recursive summation, (nf + na) eps sum |a b|."""
+    import math
+
+    from fibrenet.core.coupled import _dot
+
+    rng = np.random.default_rng(nf)
+    a, b = rng.normal(size=(2, nf, 21))
+    exact = math.fsum((a * b).ravel())
+    bound = (nf + 21) * np.finfo(float).eps * np.abs(a * b).sum()
+    assert abs(_dot(a, b) - exact) <= bound

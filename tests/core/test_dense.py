@@ -17,7 +17,7 @@ def _spd(n, rng):
     return B @ B.T + n * np.eye(n)
 
 
-@pytest.mark.parametrize("n", [1, 4, 6, 39])
+@pytest.mark.parametrize("n", [1, 4, 5, 6, 7, 30, 39])
 def test_cholesky_matches_numpy(n):
     rng = np.random.default_rng(n)
     A = _spd(n, rng)
@@ -48,7 +48,7 @@ def test_gram_lower_matches_numpy(n, m):
     assert np.abs(A[lower] - ref[lower]).max() < 1e-13 * np.abs(ref).max()
 
 
-@pytest.mark.parametrize("n", [1, 5, 39])
+@pytest.mark.parametrize("n", [1, 2, 4, 5, 6, 7, 8, 30, 39])
 def test_triangular_vector_solves(n):
     rng = np.random.default_rng(n)
     A = _spd(n, rng)

@@ -254,13 +254,37 @@ def apply_preconditioner(P, r, z):
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _dot(a, b):
-    """Serial dot product of two (nf, na) arrays: fixed summation order."""
+    """Serial dot product of two (nf, na) arrays: fixed summation order.
+
+    Each fibre's partial sum runs over its entries in order, and the partial
+    sums are added in fibre order.  Four fibres' partial sums are formed side
+    by side (independent chains instead of one that waits on every addition),
+    which leaves every rounding as in the one-fibre loop.
+    """
+    nf, na = a.shape
     acc = 0.0
-    for f in range(a.shape[0]):
+    f = 0
+    while f + 4 <= nf:
+        p0 = 0.0
+        p1 = 0.0
+        p2 = 0.0
+        p3 = 0.0
+        for c in range(na):
+            p0 += a[f, c] * b[f, c]
+            p1 += a[f + 1, c] * b[f + 1, c]
+            p2 += a[f + 2, c] * b[f + 2, c]
+            p3 += a[f + 3, c] * b[f + 3, c]
+        acc += p0
+        acc += p1
+        acc += p2
+        acc += p3
+        f += 4
+    while f < nf:
         part = 0.0
-        for c in range(a.shape[1]):
+        for c in range(na):
             part += a[f, c] * b[f, c]
         acc += part
+        f += 1
     return acc
 
 
