@@ -142,14 +142,15 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
 def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdir):
     """config/hydro_sterics.yaml: the matrix's model (sterics after the
     relaxation, the fallback step, 5 ends per site, 8 cycles) with the
-    inter-fibre hydrodynamics, seed 1 in flow x, into results/hydro_sterics."""
+    inter-fibre hydrodynamics, seed 1 in flows x, y and z, into results/hydro_sterics."""
     res = snakemake(workdir, "-n", "--printshellcmds", "results/hydro_sterics/matrix_findings.csv",
                     "--configfile", "config/hydro_sterics.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
     lines = res.stdout.splitlines()
     shear = [line for line in lines if "fibrenet shear " in line]
-    assert len(shear) == 10
-    assert all("--cycles 8 " in line and "--direction x " in line
+    assert len(shear) == 30
+    assert sorted(line.split("--direction ")[1][0] for line in shear) == ["x"] * 10 + ["y"] * 10 + ["z"] * 10
+    assert all("--cycles 8 " in line
                and "--sterics --steric-eps0 10.0 --steric-scheme implicit --relax-time 0.1 "
                in line and "--fallback-dt 0.001 " in line
                and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100 "
