@@ -137,24 +137,61 @@ def coupled_matvec(A, link_fibres, rank, hess, J, x, dt, end_start, ends, g, y):
     """
     _link_site_forces(link_fibres, rank, hess, J, x, g)
     nf, na = x.shape
-    for f in prange(nf):
+    n_chunks = (nf + _MATVEC_CHUNK - 1) // _MATVEC_CHUNK
+    for chunk in prange(n_chunks):
         # accumulated in a local row (which cannot alias J: the loops
-        # vectorise), then stored
+        # vectorise), allocated once per chunk of fibres, then stored
         yl = np.empty(na)
-        for c in range(na):
-            acc = 0.0
-            for c2 in range(na):
-                acc += A[f, c, c2] * x[f, c2]
-            yl[c] = acc
-        for k in range(end_start[f], end_start[f + 1]):
-            l = ends[k] // 2
-            e = ends[k] % 2
-            if rank[l] == 1:
-                _add_normal_force(J[l, e], g[l, 0], dt if e == 0 else -dt, yl)
-            else:
-                _add_site_force(J[l, e], g[l], dt if e == 0 else -dt, yl)
-        for c in range(na):
-            y[f, c] = yl[c]
+        for f in range(chunk * _MATVEC_CHUNK, min(nf, (chunk + 1) * _MATVEC_CHUNK)):
+            _block_product(A[f], x[f], yl, na)
+            for k in range(end_start[f], end_start[f + 1]):
+                l = ends[k] // 2
+                e = ends[k] % 2
+                if rank[l] == 1:
+                    _add_normal_force(J[l, e], g[l, 0], dt if e == 0 else -dt, yl)
+                else:
+                    _add_site_force(J[l, e], g[l], dt if e == 0 else -dt, yl)
+            for c in range(na):
+                y[f, c] = yl[c]
+
+
+#: fibres per parallel iteration of `coupled_matvec` (fixed, so that the
+#: work of each fibre, and hence every result, is the same for any thread count)
+_MATVEC_CHUNK = 16
+
+
+@njit(cache=True, error_model="numpy", inline="always", fastmath=FASTMATH)
+def _block_product(Af, xf, out, na):
+    """``out = Af xf`` for one fibre, four rows side by side.
+
+    Each row's sum runs over the columns in order, as a one-row loop's would
+    (the same bits), but four independent chains share each load of xf
+    instead of one chain waiting on every addition (1.3-1.8 times faster
+    for 300 blocks of 21 or 27, one thread).
+    """
+    c = 0
+    while c + 4 <= na:
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for c2 in range(na):
+            xv = xf[c2]
+            a0 += Af[c, c2] * xv
+            a1 += Af[c + 1, c2] * xv
+            a2 += Af[c + 2, c2] * xv
+            a3 += Af[c + 3, c2] * xv
+        out[c] = a0
+        out[c + 1] = a1
+        out[c + 2] = a2
+        out[c + 3] = a3
+        c += 4
+    while c < na:
+        acc = 0.0
+        for c2 in range(na):
+            acc += Af[c, c2] * xf[c2]
+        out[c] = acc
+        c += 1
 
 
 def link_ends_by_fibre(link_fibres, n_fibres):
