@@ -177,7 +177,7 @@ def main():
 
         old = _best(lambda r: loop(_block_product_one_row, r, Ab, x, y2), 200, args.rounds)
         new = _best(lambda r: loop(_block_product, r, Ab, x, y1), 200, args.rounds)
-        rows.append((f"block product", old, new, np.array_equal(y1, y2)))
+        rows.append(("block product", old, new, np.array_equal(y1, y2)))
         old = _best(lambda r: loop(_dot_one_row, r, x, y1), 2000, args.rounds)
         new = _best(lambda r: loop(_dot, r, x, y1), 2000, args.rounds)
         rows.append(("dot", old, new, _dot(x, y1) == _dot_one_row(x, y1)))

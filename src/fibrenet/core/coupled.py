@@ -166,8 +166,8 @@ def _block_product(Af, xf, out, na):
 
     Each row's sum runs over the columns in order, as a one-row loop's would
     (the same bits), but four independent chains share each load of xf
-    instead of one chain waiting on every addition (1.3-1.8 times faster
-    for 300 blocks of 21 or 27, one thread).
+    instead of one chain waiting on every addition (1.3-1.4 times faster
+    for 300 blocks of 21 or 27, one thread, `benchmarks/dense_kernels.py`).
     """
     c = 0
     while c + 4 <= na:

@@ -24,7 +24,8 @@ def cholesky_inplace(A, n):
     independent chains of subtractions share each load of row j, instead of
     one chain whose every step waits for the one before.  Each entry still
     receives its subtractions in the order k = 0, 1, ..., so the factor is
-    bitwise that of the one-row loop (1.5 times faster at n = 30 and 39).
+    bitwise that of the one-row loop (1.4-1.6 times faster at n = 30 and 39,
+    `benchmarks/dense_kernels.py`).
     """
     for j in range(n):
         d = A[j, j]
