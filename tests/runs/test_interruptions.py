@@ -51,9 +51,10 @@ def _data(path):
         return {k: ds[k].values.copy() for k in ds.data_vars}, dict(ds.attrs)
 
 
-def _interrupt_after_start(argv, signum, marker, delay=1.0, timeout=300):
+def _interrupt_after_start(argv, signum, marker, delay=1.0, timeout=300, before_signal=None):
     """Start ``fibrenet argv``, send ``signum`` ``delay`` s after ``marker``
-    appears on stderr, and return (exit status, stderr)."""
+    appears on stderr (calling ``before_signal()`` just before), and return
+    (exit status, stderr)."""
     proc = subprocess.Popen(FIBRENET + argv, stderr=subprocess.PIPE, text=True, env=_env())
     lines = []
     t_end = time.monotonic() + timeout
@@ -63,6 +64,8 @@ def _interrupt_after_start(argv, signum, marker, delay=1.0, timeout=300):
             break
         assert time.monotonic() < t_end
     time.sleep(delay)
+    if before_signal is not None:
+        before_signal()
     proc.send_signal(signum)
     rest = proc.stderr.read()
     return proc.wait(timeout=timeout), "".join(lines) + rest
@@ -102,6 +105,36 @@ def test_signal_checkpoints_and_the_rerun_is_bitwise_uninterrupted(net_path, ref
     history = json.loads(attrs["resume_history"])
     assert attrs["resumed"] == 1 and history[0]["step"] == step
     assert not ckpt.exists()
+
+
+def test_sigterm_checkpoint_survives_the_removal_of_the_output_folder(net_path, reference_run,
+                                                                     tmp_path):
+    """A stopped Snakemake removes the (still empty) output folder of a job it
+    is stopping; the job's SIGTERM checkpoint makes the folder again, and the
+    rerun continues from it to the uninterrupted result."""
+    folder = tmp_path / "sub" / "dir"
+    folder.mkdir(parents=True)
+    out = folder / "run.nc"
+    argv = ["shear", str(net_path), "--out", str(out), *SHEAR_ARGS]
+
+    def remove_folder():
+        assert not any(folder.iterdir())
+        folder.rmdir()
+        folder.parent.rmdir()
+
+    status, err = _interrupt_after_start(argv, signal.SIGTERM, "from step 0", delay=0.5,
+                                         before_signal=remove_folder)
+    assert status == 143, err
+    assert "checkpoint folder" in err and "Traceback" not in err
+    ckpt = folder / "run.nc.ckpt.npz"
+    with np.load(ckpt) as z:
+        assert 0 < int(z["sim_step_count"]) < 2000
+    subprocess.run(FIBRENET + argv, check=True, env=_env(), capture_output=True)
+    got, attrs = _data(out)
+    want, _ = _data(reference_run)
+    for k in want:
+        assert np.array_equal(got[k], want[k], equal_nan=True), k
+    assert attrs["resumed"] == 1 and not ckpt.exists()
 
 
 def _small_shear(tmp_path, net_path, **kw):

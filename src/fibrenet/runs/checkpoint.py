@@ -99,7 +99,18 @@ def read_checkpoint(ckpt: Path, run_id: str, force_resume: bool) -> dict | None:
 def write_checkpoint(ckpt: Path, run_id: str, resumes: list, sim_state: dict, **arrays) -> None:
     """Write the checkpoint ``ckpt`` atomically: the run's identity, the code
     version, ``resumes``, the simulation state ``sim_state`` (as ``sim_<name>``)
-    and the run's own ``arrays``."""
+    and the run's own ``arrays``.
+
+    A checkpoint folder that has vanished since the run started is made
+    again, with a warning: a workflow manager that is stopped removes the
+    empty output folders of its unfinished jobs while those jobs are still
+    writing their last checkpoint (Snakemake does), and the run's progress
+    would otherwise be lost.
+    """
+    ckpt = Path(ckpt)
+    if not ckpt.parent.is_dir():
+        log.warning("checkpoint folder %s has gone; making it again", ckpt.parent)
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
     atomic_savez(ckpt, format=np.array(CHECKPOINT_FORMAT),
                  format_version=np.array(CHECKPOINT_VERSION), run_id=np.array(run_id),
                  **{k: np.array(v) for k, v in code_version().items()},
