@@ -7,7 +7,9 @@ series cut at the end of cycle c). A run that is periodic by cycle
 ``--from`` changes by round-off between ``--from`` and its last cycle; a
 slow softening or stiffening shows as a change of a few per cent.
 
-    python benchmarks/cycle_drift.py RUN.nc [RUN.nc ...] [--from 4]
+    python benchmarks/cycle_drift.py RUN.nc [RUN.nc ...] [--from 4] [--loss]
+
+``--loss`` adds G''_1 = a_1 of each cycle.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ import xarray as xr
 from fibrenet.analysis.rheology import fourier_coefficients
 
 
-def per_cycle_storage(path):
-    """(label, G'_1 of each whole cycle) of one run file."""
+def per_cycle_moduli(path):
+    """(label, G'_1 = b_1 and G''_1 = a_1 of each whole cycle) of one run file."""
     with xr.open_dataset(path) as ds:
         t = ds.time.values
         s = ds.shear_stress.values
@@ -31,9 +33,9 @@ def per_cycle_storage(path):
                  f" seed {ds.attrs.get('seed', '?')}")
     per_cycle = int(round(1.0 / (f * (t[1] - t[0]))))
     n = len(t) // per_cycle
-    g1 = [fourier_coefficients(t[:(c + 1) * per_cycle], s[:(c + 1) * per_cycle], amp,
-                               frequency=f, n_cycles=1, n_modes=3).b[1] for c in range(n)]
-    return label, np.array(g1)
+    coef = [fourier_coefficients(t[:(c + 1) * per_cycle], s[:(c + 1) * per_cycle], amp,
+                                 frequency=f, n_cycles=1, n_modes=3) for c in range(n)]
+    return label, np.array([c.b[1] for c in coef]), np.array([c.a[1] for c in coef])
 
 
 def main():
@@ -41,15 +43,19 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--from", dest="first", type=int, default=4,
                     help="the cycle (1-based) the change is measured from (default 4)")
+    ap.add_argument("--loss", action="store_true",
+                    help="also print G''_1 (a_1) of each cycle")
     args = ap.parse_args()
-    print("| run | G'_1 per cycle | change from cycle %d to the last |" % args.first)
-    print("|---|---|---:|")
+    loss_head = " G''_1 per cycle |" if args.loss else ""
+    print(f"| run | G'_1 per cycle |{loss_head} change from cycle {args.first} to the last |")
+    print("|---|---|" + ("---|" if args.loss else "") + "---:|")
     changes = []
     for path in args.runs:
-        label, g1 = per_cycle_storage(path)
+        label, g1, g2 = per_cycle_moduli(path)
         change = g1[-1] / g1[args.first - 1] - 1.0
         changes.append(change)
-        print(f"| {label} | {' '.join(f'{g:.1f}' for g in g1)} | {100 * change:+.2f}% |")
+        loss = f" {' '.join(f'{g:.2f}' for g in g2)} |" if args.loss else ""
+        print(f"| {label} | {' '.join(f'{g:.1f}' for g in g1)} |{loss} {100 * change:+.2f}% |")
     c = 100 * np.array(changes)
     print(f"\n{len(c)} runs: median {np.median(c):+.2f}%, min {c.min():+.2f}%, "
           f"max {c.max():+.2f}%")

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from cycle_drift import per_cycle_storage
+from cycle_drift import per_cycle_moduli
 from steric_dt_study import moduli
 
 VARIANTS = ("single_lp10", "single_lp5", "single_lp2", "double_10_2", "double_10_5")
@@ -72,8 +72,8 @@ def read(root, variant, amplitude, direction, seed, n_cycles):
 
 def read_run(path, amplitude, n_cycles):
     """G'_1, G''_1, I3/I1 over the last ``n_cycles`` cycles, GMRES iterations
-    per step, wall time and G'_1 per cycle of the run file ``path``; or why
-    there is none."""
+    per step, wall time and G'_1 and G''_1 per cycle of the run file ``path``;
+    or why there is none."""
     path = Path(path)
     if not path.exists():
         ckpt = path.with_name(path.name + ".ckpt.npz")
@@ -81,8 +81,10 @@ def read_run(path, amplitude, n_cycles):
     with xr.open_dataset(path) as ds:
         ds = ds.load()
     g1, g2, i31 = moduli(ds, float(amplitude), n_cycles)
+    _, g1_cycles, g2_cycles = per_cycle_moduli(path)
     return {"G1": g1, "G2": g2, "I31": i31, "gmres": ds.attrs.get("mean_gmres_iterations"),
-            "wall": ds.attrs.get("wall_seconds"), "cycles": per_cycle_storage(path)[1]}
+            "wall": ds.attrs.get("wall_seconds"), "cycles": g1_cycles,
+            "loss_cycles": g2_cycles}
 
 
 def main():

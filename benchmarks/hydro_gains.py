@@ -7,7 +7,10 @@ interactions (``--local``) and the first run with them found in the
 ``--coupled`` folders, in the order given (so a folder of reruns can stand
 before the first runs), and prints G'_1, G''_1 and I3/I1 of both over the
 last ``--cycles`` cycles, the changes, and the folder each coupled run came
-from; a missing run is named.  ``--seeds S1 S2 ...`` (instead of
+from; a missing run is named.  The column "cycles" says whether the coupled
+run's analysed cycles (G'_1 and G''_1 of each cycle alone) lie all above
+or all below the local run's, or overlap: a change smaller than the runs'
+drift from cycle to cycle overlaps.  ``--seeds S1 S2 ...`` (instead of
 ``--seed``) prints every seed's rows with a seed column and the range and
 median of the changes over all of them.  ``--figure PATH`` draws the
 changes of G'_1 and G''_1, one panel per amplitude, the three directions
@@ -32,6 +35,17 @@ from hydro_compare import VARIANTS, add_pair_arguments, read, read_run, run_pair
 
 LABELS = {"single_lp10": r"$l_p$ 10", "single_lp5": r"$l_p$ 5", "single_lp2": r"$l_p$ 2",
           "double_10_2": "double 10/2", "double_10_5": "double 10/5"}
+
+
+def apart(local, coupled, n_cycles):
+    """Whether the coupled run's analysed cycles (the last ``n_cycles``) lie
+    all above ("above") or all below ("below") the local run's, or overlap."""
+    a, b = local[-n_cycles:], coupled[-n_cycles:]
+    if b.min() > a.max():
+        return "above"
+    if b.max() < a.min():
+        return "below"
+    return "overlap"
 
 
 def collect(args):
@@ -77,26 +91,30 @@ def main():
     cells = collect_seeds(args, seeds)
     seed_col = "| seed " if multi else ""
     print(f"| gamma_0 | network | flow {seed_col}| G'_1 local | G'_1 HI | G''_1 local "
-          "| G''_1 HI | G'_1 change | G''_1 change | I3/I1 local -> HI | GMRES its / step "
-          "| wall s | from |")
+          "| G''_1 HI | G'_1 change | G''_1 change | cycles G'_1 / G''_1 | I3/I1 local -> HI "
+          "| GMRES its / step | wall s | from |")
     print("|---:|---|---" + ("|---:" if multi else "") + "|---:|---:|---:|---:|---:|---:|---"
-          "|---:|---:|---|")
+          "|---|---:|---:|---|")
     for (amp, v, d, seed), c in cells.items():
         lead = f"| {amp} | {v} | {d} " + (f"| {seed} " if multi else "")
         if isinstance(c, str):
-            print(f"{lead}| {c} | | | | | | | | | | |")
+            print(f"{lead}| {c} | | | | | | | | | | | |")
             continue
         a, b, root = c
         its = "-" if not b["gmres"] else f"{float(b['gmres']):.2f}"
         wall = "-" if not b["wall"] else f"{float(b['wall']):.0f}"
         print(f"{lead}| {a['G1']:.1f} | {b['G1']:.1f} | {a['G2']:.2f} | "
               f"{b['G2']:.2f} | {b['G1'] / a['G1'] - 1:+.1%} | {b['G2'] / a['G2'] - 1:+.1%} | "
+              f"{apart(a['cycles'], b['cycles'], args.cycles)} / "
+              f"{apart(a['loss_cycles'], b['loss_cycles'], args.cycles)} | "
               f"{a['I31']:.4f} -> {b['I31']:.4f} | {its} | {wall} | {root} |")
     for amp in args.amplitudes:
         pairs = [c for (a, *_), c in cells.items() if a == amp and not isinstance(c, str)]
         g2 = [b["G2"] / a["G2"] - 1 for a, b, _ in pairs]
         g1 = [b["G1"] / a["G1"] - 1 for a, b, _ in pairs]
         i31 = [b["I31"] - a["I31"] for a, b, _ in pairs]
+        sides = {key: [apart(a[key], b[key], args.cycles) for a, b, _ in pairs]
+                 for key in ("cycles", "loss_cycles")}
         if g2:
             print(f"\ngamma_0 = {amp}: {len(g2)} of "
                   f"{len(VARIANTS) * len(args.directions) * len(seeds)} pairs; G''_1 change "
@@ -104,6 +122,11 @@ def main():
                   f"change {min(g1):+.1%} .. {max(g1):+.1%} (median {np.median(g1):+.1%}); "
                   f"I3/I1 rises in {sum(x > 0 for x in i31)}, falls in "
                   f"{sum(x < 0 for x in i31)}")
+            for key, name in (("loss_cycles", "G''_1"), ("cycles", "G'_1")):
+                print(f"  {name}: the analysed cycles of the coupled run lie all above the "
+                      f"local run's in {sides[key].count('above')}, all below in "
+                      f"{sides[key].count('below')}, and overlap in "
+                      f"{sides[key].count('overlap')}")
     if args.figure:
         figure(cells, args, seeds, Path(args.figure))
 
