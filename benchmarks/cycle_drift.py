@@ -30,7 +30,8 @@ def per_cycle_moduli(path):
         amp = float(ds.attrs["amplitude"])
         f = float(ds.attrs.get("frequency", 1.0))
         label = (f"{ds.attrs.get('variant', '?')} {amp:g} {ds.attrs.get('direction', '?')}"
-                 f" seed {ds.attrs.get('seed', '?')}")
+                 f" seed {ds.attrs.get('seed', '?')}"
+                 + (", inter-fibre HI" if int(ds.attrs.get("hydrodynamics", 0)) else ""))
     per_cycle = int(round(1.0 / (f * (t[1] - t[0]))))
     n = len(t) // per_cycle
     coef = [fourier_coefficients(t[:(c + 1) * per_cycle], s[:(c + 1) * per_cycle], amp,
