@@ -7,7 +7,8 @@ coupled system of the next step, and on it reports:
 
 * the sparsity of the coarse operator E = Z^T K Z (3 and 6 rigid modes per
   fibre) and of its SuperLU factors for each ordering SuperLU offers, and
-  the cost of each piece (best of a few calls);
+  the cost of each piece (best of a few calls), and beside them LAPACK's
+  dense Cholesky of E and its triangular solves;
 * PCG iterations (`core.coupled.pcg`, rtol of the run) from the previous
   step's alpha and from zero, for block-Jacobi, additive and deflated;
 * deflated and additive PCG (in Python) with *aggregated* coarse spaces:
@@ -15,7 +16,7 @@ coupled system of the next step, and on it reports:
   (heavy-edge matching, repeated), the aggregate's modes the sums of its
   fibres' modes.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/coarse_offline.py NETWORK.nc
+    NUMBA_NUM_THREADS=1 python benchmarks/coarse_offline.py NETWORK.nc [--no-aggregates]
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import time
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import cho_factor, cho_solve
 from scipy.sparse.linalg import splu
 
 import fibrenet
@@ -94,6 +96,8 @@ def main():
     p.add_argument("--eps0", type=float, default=10.0)
     p.add_argument("--relax-steps", type=int, default=50)
     p.add_argument("--steps", type=int, default=30)
+    p.add_argument("--no-aggregates", action="store_true",
+                   help="leave out the aggregated coarse spaces (the slow part)")
     args = p.parse_args()
     d = capture(args)
     A, fib, rank, hess, J, es, ends, rhs, dt, P = (
@@ -170,6 +174,13 @@ def main():
         b = np.ones(E.shape[0])
         xs, w = np.empty_like(b), np.empty_like(b)
         print(f"coarse solve {best_ms(lambda: coarse_solve(*fac.arrays, b, xs, w), 20):.2f} ms")
+        # the dense alternative: LAPACK's Cholesky of E as a full matrix
+        Ed = E.toarray()
+        t_f = best_ms(lambda: cho_factor(Ed, lower=True, check_finite=False), 10)
+        cf = cho_factor(Ed, lower=True, check_finite=False)
+        t_s = best_ms(lambda: cho_solve(cf, b, check_finite=False), 20)
+        print(f"dense LAPACK Cholesky (E.toarray(), potrf) {t_f:.1f} ms, its triangular solves "
+              f"(potrs) {t_s:.2f} ms")
         for start in ("previous alpha", "zero"):
             its = {}
             for name, mode in PRECONDITIONER_MODES.items():
@@ -177,6 +188,8 @@ def main():
                 its[name] = pcg(A, fib, rank, hess, J, es, ends, rhs, dt, P, Z, fac.arrays, mode,
                                 x, d["rtol"], 1000)[0]
             print(f"PCG its from {start}: {its}")
+        if args.no_aggregates:
+            continue
         # aggregated coarse spaces
         Zd = sp.block_diag([Z[f] for f in range(nf)]).tocsr()
         Ec = E.tocoo()
