@@ -52,7 +52,8 @@ def _shear(args) -> int:
         fallback_dt=tuple(args.fallback_dt), hydrodynamics=args.hydrodynamics,
         hydro_tol=args.hydro_tol, hydro_rtol=args.hydro_rtol,
         hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
-        hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle)
+        hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle,
+        hydro_relax=args.hydro_relax)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -346,6 +347,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--hydro-recycle", type=int, default=0,
                    help="GMRES directions kept from earlier steps to precondition the next "
                         "solves (0: none; docs/numerics.md)")
+    s.add_argument("--hydro-relax", action=argparse.BooleanOptionalAction, default=True,
+                   help="with --hydrodynamics, include them in the zero-strain relaxation "
+                        "(default); --no-hydro-relax relaxes with each fibre's own mobility, so "
+                        "that runs with and without them start the shear from the same state")
     s.add_argument("--checkpoint", default=None, help="checkpoint file (default OUT.ckpt.npz)")
     s.add_argument("--checkpoint-interval", type=float, default=300.0,
                    help="wall seconds between checkpoints (also written on SIGTERM/SIGINT and "

@@ -1,5 +1,7 @@
 """Shear runs of networks: directions, rest state, viscous limit, determinism, resume."""
 
+import json
+
 import numba
 import numpy as np
 import pytest
@@ -382,6 +384,33 @@ def test_run_with_inter_fibre_hydrodynamics_resumes_bitwise(tmp_path):
         assert np.array_equal(full[name].values, resumed[name].values), name
 
 
+def test_relaxation_without_the_interactions_starts_from_the_local_runs_state(tmp_path):
+    """``hydro_relax=False``: a run with inter-fibre hydrodynamics relaxes at
+    zero strain as the run without them does (bitwise the same relaxation
+    record), while the default relaxation with them ends elsewhere; the
+    shear itself then differs from the local run's."""
+    from dataclasses import replace
+
+    net = random_network(12, box=1.5, n_tangent=8, seed=1, link_cutoff=0.3, rest_length=0.02)
+    path = tmp_path / "net.nc"
+    net.save(path)
+    local_cfg = _cfg(cycles=0.01, relax_time=0.01, link_scheme="implicit", dt=1e-3,
+                     time_scheme="bdf2", sterics=True, steric_eps0=0.3)
+    local = run_shear(path, tmp_path / "local.nc", local_cfg)
+    hi_cfg = replace(local_cfg, hydrodynamics=True, hydro_tol=1e-4, hydro_rtol=1e-6)
+    relaxed_with = run_shear(path, tmp_path / "with.nc", hi_cfg)
+    relaxed_without = run_shear(path, tmp_path / "without.nc", replace(hi_cfg, hydro_relax=False))
+    keys = ("relax_steps", "relax_shear_stress_start", "relax_shear_stress_end",
+            "relax_min_steric_distance")
+    assert local.attrs["relax_steps"] == 10
+    for k in keys:
+        assert relaxed_without.attrs[k] == local.attrs[k], k
+    assert relaxed_with.attrs["relax_shear_stress_end"] != local.attrs["relax_shear_stress_end"]
+    assert relaxed_without.attrs["mean_gmres_iterations"] >= 1
+    assert not np.array_equal(relaxed_without.shear_stress.values, local.shear_stress.values)
+    assert json.loads(relaxed_without.attrs["config"])["hydro_relax"] is False
+
+
 def test_late_options_at_their_default_keep_the_run_identity():
     """The digest that matches checkpoints leaves out the options added after
     runs existed while they are at their default (a run that does not use them
@@ -394,7 +423,8 @@ def test_late_options_at_their_default_keep_the_run_identity():
     cfg = ShearConfig(bending_stiffness=[6.557], amplitude=0.05, sterics=True)
     assert cfg.hydro_start == "extrapolated"
     old = {k: v for k, v in asdict(cfg).items()
-           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle")}
+           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle",
+                        "hydro_relax")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(cfg, hydro_start="previous").digest("abc") == cfg.digest("abc")
@@ -404,10 +434,14 @@ def test_late_options_at_their_default_keep_the_run_identity():
     # option existed keeps its identity; the default start is another run
     hi = replace(cfg, hydrodynamics=True, hydro_start="previous")
     old = {k: v for k, v in asdict(hi).items()
-           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle")}
+           if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle",
+                        "hydro_relax")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert hi.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(hi, hydro_start="extrapolated").digest("abc") != hi.digest("abc")
     # recycled GMRES directions: another run with the interactions, none without
     assert replace(hi, hydro_recycle=30).digest("abc") != hi.digest("abc")
     assert replace(cfg, hydro_recycle=30).digest("abc") == cfg.digest("abc")
+    # a relaxation without them: another run with them, the same run without
+    assert replace(hi, hydro_relax=False).digest("abc") != hi.digest("abc")
+    assert replace(cfg, hydro_relax=False).digest("abc") == cfg.digest("abc")

@@ -165,6 +165,7 @@ def shear_options(sh):
            + (f" --hydro-radius {sh['hydro_radius']}" if "hydro_radius" in sh else "")
            + f" --hydro-start {sh.get('hydro_start', 'extrapolated')}"
            + (f" --hydro-recycle {sh['hydro_recycle']}" if sh.get("hydro_recycle") else "")
+           + ("" if sh.get("hydro_relax", True) else " --no-hydro-relax")
            if sh.get("hydrodynamics") else "")
     )
 

@@ -111,6 +111,7 @@ properties:
       hydro_radius: {$ref: "#/definitions/positive_number", description: "blob radius of the inter-fibre sum (default 2a)"}
       hydro_start: {type: string, enum: [extrapolated, previous], default: extrapolated, description: "GMRES start of a step: the extrapolation of the last two inter-fibre velocities (more accurate at a loose hydro_rtol) or the previous one"}
       hydro_recycle: {type: integer, minimum: 0, default: 0, description: "GMRES directions kept from earlier steps to precondition the next solves (0: none)"}
+      hydro_relax: {type: boolean, default: true, description: "include the inter-fibre hydrodynamics in the zero-strain relaxation (false: relax with each fibre's own mobility, so that runs with and without them start from one state)"}
       link_scheme: {type: string, enum: [explicit, implicit], default: explicit}
       time_scheme: {type: string, enum: [backward_euler, crank_nicolson, bdf2], default: backward_euler}
       theta: {type: number, minimum: 0.5, exclusiveMaximum: 1.0, default: 0.5}

@@ -18,7 +18,7 @@ __all__ = ["ShearConfig"]
 #: that value keeps the digest it had before the option existed (for
 #: ``hydro_start`` this is not today's default, "extrapolated")
 _LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous",
-                  "hydro_recycle": 0}
+                  "hydro_recycle": 0, "hydro_relax": True}
 
 
 @dataclass
@@ -89,13 +89,21 @@ class ShearConfig:
     hydrodynamics : bool
         Inter-fibre hydrodynamics (`fibrenet.Hydrodynamics`: the periodic
         sheared Ewald sum over the other fibres and the images, coupled by
-        GMRES) in every step, the zero-strain relaxation included; off: each
-        fibre's own slender-body mobility only, as the paper.
+        GMRES) in every step, the zero-strain relaxation included unless
+        ``hydro_relax`` is False; off: each fibre's own slender-body mobility
+        only, as the paper.
         ``hydro_tol``, ``hydro_rtol``, ``hydro_max_iter``, ``hydro_radius``,
         ``hydro_start`` and ``hydro_recycle`` are its ``tol``, ``rtol``,
         ``max_iter``, ``radius`` (None: twice the fibre radius), ``start``
         (the GMRES start of a step: "previous" or "extrapolated") and
         ``recycle`` (GMRES directions kept from earlier steps).
+    hydro_relax : bool
+        Whether the zero-strain relaxation of a run with ``hydrodynamics``
+        includes them (default).  False relaxes with each fibre's own
+        mobility, as a run without them does, so that the two runs of a
+        network start their shear from the same state and differ only in
+        the shear's hydrodynamics (a relaxation with them ends elsewhere:
+        docs/results.md, "Inter-fibre hydrodynamics with sterics").
     """
 
     bending_stiffness: list = field(default_factory=lambda: [6.557])
@@ -130,6 +138,7 @@ class ShearConfig:
     hydro_radius: float | None = None
     hydro_start: str = Hydrodynamics.start
     hydro_recycle: int = Hydrodynamics.recycle
+    hydro_relax: bool = True
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -155,6 +164,8 @@ class ShearConfig:
             previous = v
         if not isinstance(self.hydrodynamics, bool):
             raise ValueError(f"hydrodynamics must be true or false, got {self.hydrodynamics!r}")
+        if not isinstance(self.hydro_relax, bool):
+            raise ValueError(f"hydro_relax must be true or false, got {self.hydro_relax!r}")
         self.hydrodynamics_options()
         if not self.bending_stiffness or any(not (math.isfinite(e) and e >= 0)
                                              for e in self.bending_stiffness):
@@ -213,12 +224,13 @@ class ShearConfig:
 
         Options added after runs existed (`_LATE_DEFAULTS`) are left out at
         the value those runs used, so a run that does not use them keeps its
-        identity; ``hydro_start`` and ``hydro_recycle`` are also left out
-        while ``hydrodynamics`` is off, where they do nothing."""
+        identity; ``hydro_start``, ``hydro_recycle`` and ``hydro_relax`` are
+        also left out while ``hydrodynamics`` is off, where they do nothing."""
         cfg = {k: v for k, v in asdict(self).items()
                if not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
         if not self.hydrodynamics:
             cfg.pop("hydro_start", None)
             cfg.pop("hydro_recycle", None)
+            cfg.pop("hydro_relax", None)
         blob = json.dumps({"config": cfg, "network": network_digest}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]

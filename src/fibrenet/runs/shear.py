@@ -167,7 +167,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                  "shifts": relabel(net.link_shifts, cfg.direction),
                  "rest_lengths": net.rest_lengths}
 
-        def make_sim(positions, flow_, dt=cfg.dt):
+        def make_sim(positions, flow_, dt=cfg.dt, hydro=True):
             return Simulation(positions, radius=net.radius,
                               bending_stiffness=ei, dt=dt, flow=flow_,
                               mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
@@ -177,7 +177,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                               link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
                               theta=cfg.theta, implicit_tension=cfg.implicit_tension,
                               solver_rtol=cfg.solver_rtol, sterics=sterics,
-                              hydrodynamics=cfg.hydrodynamics_options())
+                              hydrodynamics=cfg.hydrodynamics_options() if hydro else None)
 
         sim = make_sim(relabel(net.positions, cfg.direction), flow)
         min_distance = [np.inf]
@@ -219,7 +219,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                 # no flow): construction leaves overlaps and a residual stress.
                 # Short and deterministic: an interrupted relaxation starts again.
                 relax_dt = cfg.dt if cfg.relax_dt is None else cfg.relax_dt
-                relax = make_sim(sim.positions, NoFlow(), relax_dt)
+                relax = make_sim(sim.positions, NoFlow(), relax_dt, hydro=cfg.hydro_relax)
                 n_relax = int(round(cfg.relax_time / relax_dt))
                 f_ax = 0                                   # solver frame: flow x, gradient y
                 sig = []
