@@ -139,12 +139,16 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
     assert "--hydro" not in matrix.stdout
 
 
-def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdir):
+@pytest.mark.parametrize("layer,relax", [("hydro_sterics", ""),
+                                         ("hydro_samestart", "--no-hydro-relax")])
+def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdir, layer, relax):
     """config/hydro_sterics.yaml: the matrix's model (sterics after the
     relaxation, the fallback step, 5 ends per site, 8 cycles) with the
-    inter-fibre hydrodynamics, seed 1 in flows x, y and z, into results/hydro_sterics."""
-    res = snakemake(workdir, "-n", "--printshellcmds", "results/hydro_sterics/matrix_findings.csv",
-                    "--configfile", "config/hydro_sterics.yaml")
+    inter-fibre hydrodynamics, seed 1 in flows x, y and z, into
+    results/hydro_sterics; config/hydro_samestart.yaml the same with the
+    relaxation made without the interactions, into results/hydro_samestart."""
+    res = snakemake(workdir, "-n", "--printshellcmds", f"results/{layer}/matrix_findings.csv",
+                    "--configfile", f"config/{layer}.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
     lines = res.stdout.splitlines()
     shear = [line for line in lines if "fibrenet shear " in line]
@@ -155,7 +159,8 @@ def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdi
                in line and "--fallback-dt 0.001 " in line
                and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100 "
                "--hydro-start extrapolated " in line
-               and "results/hydro_sterics/runs/" in line and "/seed1.nc" in line
+               and f"results/{layer}/runs/" in line and "/seed1.nc" in line
+               and (relax in line if relax else "hydro-relax" not in line)
                for line in shear)
     generate = [line for line in lines if "fibrenet generate " in line]
     assert len(generate) == 1
