@@ -3,8 +3,9 @@
 # starts its shear from the state of the matrix's run of the same network
 # (results/runs), so that the two differ only in the shear's
 # hydrodynamics. A relaxation with the interactions ends in another state,
-# and on single l_p 10 and l_p 5 at 5% strain that alone moved G'_1 by
-# 6-7% (docs/results.md, "The same start"). Seed 1, flows x, y and z
+# and at 5% strain in flow x that alone moved the G'_1 change by 3-7
+# points in the five networks (docs/results.md, "The same start"). Seed 1,
+# flows x, y and z
 # (30 runs). Layered on config/config.yaml:
 #   snakemake TARGETS -j2 --configfile config/hydro_samestart.yaml
 results: results/hydro_samestart
