@@ -443,5 +443,7 @@ def test_late_options_at_their_default_keep_the_run_identity():
     assert replace(hi, hydro_recycle=30).digest("abc") != hi.digest("abc")
     assert replace(cfg, hydro_recycle=30).digest("abc") == cfg.digest("abc")
     # a relaxation without them: another run with them, the same run without
-    assert replace(hi, hydro_relax=False).digest("abc") != hi.digest("abc")
+    relaxed = replace(hi, relax_time=0.1)
+    assert replace(relaxed, hydro_relax=False).digest("abc") != relaxed.digest("abc")
+    assert replace(hi, hydro_relax=False).digest("abc") == hi.digest("abc")   # no relaxation
     assert replace(cfg, hydro_relax=False).digest("abc") == cfg.digest("abc")

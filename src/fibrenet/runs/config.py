@@ -225,12 +225,15 @@ class ShearConfig:
         Options added after runs existed (`_LATE_DEFAULTS`) are left out at
         the value those runs used, so a run that does not use them keeps its
         identity; ``hydro_start``, ``hydro_recycle`` and ``hydro_relax`` are
-        also left out while ``hydrodynamics`` is off, where they do nothing."""
+        also left out while ``hydrodynamics`` is off, where they do nothing,
+        and ``hydro_relax`` without a relaxation (``relax_time`` 0)."""
         cfg = {k: v for k, v in asdict(self).items()
                if not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
         if not self.hydrodynamics:
             cfg.pop("hydro_start", None)
             cfg.pop("hydro_recycle", None)
+            cfg.pop("hydro_relax", None)
+        if self.relax_time == 0:
             cfg.pop("hydro_relax", None)
         blob = json.dumps({"config": cfg, "network": network_digest}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
