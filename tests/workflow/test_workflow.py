@@ -140,13 +140,16 @@ def test_hydrodynamics_layer_plans_the_seed1_runs_with_the_interactions(workdir,
 
 
 @pytest.mark.parametrize("layer,relax", [("hydro_sterics", ""),
-                                         ("hydro_samestart", "--no-hydro-relax")])
+                                         ("hydro_samestart", "--no-hydro-relax"),
+                                         ("hydro_predicted", "--no-hydro-relax")])
 def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdir, layer, relax):
     """config/hydro_sterics.yaml: the matrix's model (sterics after the
     relaxation, the fallback step, 5 ends per site, 8 cycles) with the
     inter-fibre hydrodynamics, seed 1 in flows x, y and z, into
     results/hydro_sterics; config/hydro_samestart.yaml the same with the
-    relaxation made without the interactions, into results/hydro_samestart."""
+    relaxation made without the interactions, into results/hydro_samestart;
+    config/hydro_predicted.yaml that with the second-order contacts and
+    the relaxation of config/predicted.yaml, into results/hydro_predicted."""
     res = snakemake(workdir, "-n", "--printshellcmds", f"results/{layer}/matrix_findings.csv",
                     "--configfile", f"config/{layer}.yaml")
     assert res.returncode == 0, res.stderr + res.stdout
@@ -155,12 +158,15 @@ def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdi
     assert len(shear) == 30
     assert sorted(line.split("--direction ")[1][0] for line in shear) == ["x"] * 10 + ["y"] * 10 + ["z"] * 10
     assert all("--cycles 8 " in line
-               and "--sterics --steric-eps0 10.0 --steric-scheme implicit --relax-time 0.1 "
-               in line and "--fallback-dt 0.001 " in line
+               and "--sterics --steric-eps0 10.0 --steric-scheme implicit " in line
+               and "--relax-time 0.1 " in line and "--fallback-dt 0.001 " in line
                and "--hydrodynamics --hydro-tol 0.001 --hydro-rtol 0.01 --hydro-max-iter 100 "
                "--hydro-start extrapolated " in line
                and f"results/{layer}/runs/" in line and "/seed1.nc" in line
                and (relax in line if relax else "hydro-relax" not in line)
+               and (("--steric-linearise predicted " in line
+                     and "--relax-ramp 0.5 --relax-dt 0.0005 " in line)
+                    == (layer == "hydro_predicted"))
                for line in shear)
     generate = [line for line in lines if "fibrenet generate " in line]
     assert len(generate) == 1
