@@ -509,3 +509,59 @@ def test_a_stopped_coupled_step_says_which_model_diverges():
         sim.step()
     assert err.value.hint == "reduce dt"
     assert np.array_equal(sim.get_state()["xmp"], before["xmp"])
+
+
+def _cross_in_shear(linearise, rtol):
+    """Two straight fibres crossing 0.5 a apart (they push apart through
+    implicit contacts) in oscillatory shear, BDF2 at dt = 1e-4, with the
+    inter-fibre hydrodynamics."""
+    X = fibrenet.straight_fibres([[0.75, 0.75, 0.75], [0.75, 0.76, 0.75 + 0.5 * A]],
+                                 [[1, 0, 0], [0.3, 1, 0.0]], n_tangent=8)
+    return fibrenet.Simulation(
+        X, radius=A, bending_stiffness=1.0, dt=1e-4, box=1.5,
+        sterics=fibrenet.Sterics(1.0, linearise=linearise), flow=fibrenet.OscillatoryShear(1.0),
+        time_scheme="bdf2", solver_rtol=1e-12,
+        hydrodynamics=Hydrodynamics(tol=1e-8, rtol=rtol, max_iter=60))
+
+
+def _true_residual(sim, state, X_a, t_a, u):
+    """|T(u) - u| / |T(u)| with T re-evaluated from ``state``: a local step
+    with the extra velocity u, then a new Ewald sum of its forces."""
+    after = sim.get_state()
+    sim.set_state(state)
+    sim.extra_velocity = u
+    sim.local_step()
+    sim.extra_velocity = None
+    F = sim.last_forces.sum(axis=1) + sim.last_external_force
+    Tu = sim.hydrodynamics.induced_velocity(X_a, F, sim.flow.strain(t_a))
+    sim.set_state(after)
+    return np.linalg.norm(Tu - u) / np.linalg.norm(Tu)
+
+
+@pytest.mark.parametrize("linearise", ["current", "predicted"])
+def test_the_coupled_step_meets_its_true_residual_with_predicted_contacts(linearise):
+    """With ``Sterics(linearise="predicted")`` a local step is not affine in
+    the extra velocity (the corrector finds and linearises the contacts again
+    at the predictor's solution, which moves with u), so GMRES's residual of
+    the linearised system is not the step's.  The coupled step evaluates the
+    velocity GMRES returns and runs GMRES again from it until the true
+    residual meets rtol.  Asserted over the first three steps of two fibres
+    pushing apart in shear: |T(u) - u| <= 1.1 rtol |T(u)| (rtol 1e-8; the
+    re-evaluation's round-off, about 1e-14 of |T|, is the 0.1); GMRES taken
+    once per step as before gave 5.9e-3 and 4.7e-2 in the first two steps.
+    With the affine "current" contacts the linear residual is the true one,
+    and no step evaluates an update."""
+    rtol = 1e-8
+    sim = _cross_in_shear(linearise, rtol)
+    hs = sim.hydrodynamics
+    for _ in range(3):
+        state = sim.get_state()
+        X_a, t_a = sim.assembly_configuration()
+        sim.step()
+        assert sim.last_contact_count > 0
+        assert _true_residual(sim, state, X_a, t_a, hs.last_induced) <= 1.1 * rtol
+        assert hs.last_residual <= rtol
+    if linearise == "current":
+        assert hs.newton_updates == 0
+    else:
+        assert hs.newton_updates >= 3

@@ -32,7 +32,20 @@ previous step's velocity, or its extrapolation from the last two; each
 iteration: one local step from the same state, the local step's own PCG
 preconditioned by the per-fibre blocks, and one Ewald sum).  The step is
 then taken with the converged velocity.  Links, contacts and bending stay
-implicit as in the local step.  The divergence guard of the local step
+implicit as in the local step.
+
+With the second-order contacts (``Sterics(linearise="predicted")``) the
+local step is not affine in u: its corrector finds and linearises the
+contacts again at the predictor's solution, which moves with u.  GMRES then
+solves the linearisation about its start, with its directions probed at a
+thousandth of the velocity's size (a finite-difference Jacobian), and the
+step is an inexact Newton iteration: the velocity GMRES returns is
+evaluated (one local step and one Ewald sum), and GMRES runs again from it
+until the true residual ``|u - T(u)|`` meets ``rtol`` (within the same
+``max_iter``; `HydrodynamicStep.newton_updates` counts the evaluations).
+GMRES once would stop at its linear residual, which there is not the
+step's: on two fibres pushing apart it left true residuals of 6e-3 and
+5e-2 at rtol 1e-8.  The divergence guard of the local step
 (`Simulation.max_step_displacement`) judges the accepted step only, not
 GMRES's trial evaluations, whose velocities can be far from the answer.
 The GMRES inner products run in a fixed
@@ -56,6 +69,10 @@ from .options import FibreBlowUp
 __all__ = ["Hydrodynamics", "HydrodynamicStep"]
 
 log = logging.getLogger(__name__)
+
+#: length of GMRES's probes where the local step is not affine in u,
+#: relative to the size of the velocity (`HydrodynamicStep.step`)
+_PROBE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -237,7 +254,10 @@ class HydrodynamicStep:
     `Simulation.local_step` returns.
     Counters: ``gmres_iterations``, ``local_steps`` (all local steps,
     trials included), ``steps``, ``extrapolated_starts`` (steps started from
-    the extrapolated velocity), ``ewald_seconds``, ``local_seconds``;
+    the extrapolated velocity), ``newton_updates`` (velocities GMRES
+    returned and the step evaluated for their true residual, one per GMRES
+    run, where the local step is not affine in u),
+    ``ewald_seconds``, ``local_seconds``;
     ``last_residual``, ``last_induced`` (the coupled velocity u_I at the
     nodes, (n_fibres, N + 1, 3)) and ``last_hessenberg``.
 
@@ -285,6 +305,9 @@ class HydrodynamicStep:
         self.local_steps = 0
         self.steps = 0
         self.extrapolated_starts = 0
+        #: velocities GMRES returned and the step evaluated (one per GMRES
+        #: run where the local step is not affine in u)
+        self.newton_updates = 0
         self._last_iterations = 0
         self.last_residual = 0.0
         self.last_induced = self._u
@@ -429,14 +452,52 @@ class HydrodynamicStep:
             if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:
                 # the start is the step, and the guard stops it
                 raise self._diagnosed(stop, local_step, state) from None
-        r0 = Tx0 - x0
-        scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
-        beta = math.sqrt(_dot(r0, r0))
-        self.last_residual = beta / scale
-        if beta <= opts.rtol * scale:
-            # the trial from the previous velocity is the step: keep it
-            return self._finish(x0.reshape(shape), 0)
-        m = opts.max_iter
+        # GMRES solves the step's linear system.  Where the local step is
+        # not affine in u (the predicted contacts, re-found at the
+        # predictor's solution), that system is the linearisation about the
+        # start, and the step is an inexact Newton iteration: the velocity
+        # GMRES returns is evaluated, and if its true residual |T(x) - x| is
+        # above rtol, GMRES runs again from it, within the same max_iter
+        affine = sim.affine_in_extra_velocity
+        done = 0
+        while True:
+            r0 = Tx0 - x0
+            scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
+            beta = math.sqrt(_dot(r0, r0))
+            self.last_residual = beta / scale
+            if beta <= opts.rtol * scale:
+                # the last local step, taken with x0, is the step: keep it
+                return self._finish(x0.reshape(shape), done)
+            if done >= opts.max_iter:
+                self._not_converged(state)
+            # the directions are probed at the velocity's own scale where T
+            # is not affine (a finite-difference Jacobian), at unit length
+            # where it is (exact, and bitwise the step of the affine code)
+            h = 1.0 if affine else _PROBE * max(math.sqrt(_dot(x0, x0)), scale)
+            x, k_done, converged, pairs = self._gmres(T, x0, Tx0, r0, beta, scale, h,
+                                                      opts.max_iter - done)
+            done += k_done
+            if not converged:
+                self._not_converged(state)
+            try:
+                local_step(x, trial=False)
+            except FibreBlowUp as stop:
+                raise self._diagnosed(stop, local_step, state) from None
+            if pairs is not None:
+                self._rz, self._rw, self._gram = _extend_pairs(
+                    self._rz, self._rw, self._gram, *pairs, opts.recycle)
+            if affine:
+                return self._finish(x.reshape(shape), done)
+            x0, Tx0 = x, self._apply(op, self._total_force()).ravel()
+            self.newton_updates += 1
+            log.debug("GMRES from the Newton update, %d iterations so far", done)
+
+    def _gmres(self, T, x0, Tx0, r0, beta, scale, h, m):
+        """At most ``m`` GMRES iterations on ``(I - J) v = r0`` with ``J z =
+        (T(x0 + h z) - T(x0)) / h``, right-preconditioned by the recycled
+        pairs; ``(x0 + v, iterations, converged, pairs)``, ``pairs`` the
+        directions and their images for the recycled set (None without)."""
+        opts = self.options
         n = x0.size
         recycle = opts.recycle > 0
         if recycle and self._rz.shape[0]:
@@ -461,7 +522,10 @@ class HydrodynamicStep:
             # J v = T(x0 + v) - T(x0); the system matrix is I - J, right
             # preconditioned by the recycled P^-1 (the identity without)
             z = _precondition(self._rz, self._rw, order, L, Q[k]) if order.size else Q[k]
-            w = z - (T(x0 + z) - Tx0)
+            if h == 1.0:
+                w = z - (T(x0 + z) - Tx0)
+            else:
+                w = z - (T(x0 + h * z) - Tx0) / h
             if recycle:
                 Zs[k] = z
                 AZ[k] = w
@@ -497,21 +561,17 @@ class HydrodynamicStep:
             x += y[i] * Zs[i]
         self.last_residual = abs(e[k_done]) / scale
         self.last_hessenberg = Hraw[:k_done + 1, :k_done].copy()
-        if not converged:
-            sim.set_state(state)
-            sim.extra_velocity = None
-            raise FibreBlowUp(sim.step_count, sim.time, -1,
-                              f"the hydrodynamic GMRES did not converge in {m} iterations "
-                              f"(relative residual {self.last_residual:.2e}, rtol "
-                              f"{opts.rtol:g})")
-        try:
-            local_step(x, trial=False)
-        except FibreBlowUp as stop:
-            raise self._diagnosed(stop, local_step, state) from None
-        if recycle:
-            self._rz, self._rw, self._gram = _extend_pairs(
-                self._rz, self._rw, self._gram, Zs[:k_done], AZ[:k_done], opts.recycle)
-        return self._finish(x.reshape(shape), k_done)
+        pairs = (Zs[:k_done], AZ[:k_done]) if recycle else None
+        return x, k_done, converged, pairs
+
+    def _not_converged(self, state):
+        sim = self.sim
+        sim.set_state(state)
+        sim.extra_velocity = None
+        raise FibreBlowUp(sim.step_count, sim.time, -1,
+                          f"the hydrodynamic GMRES did not converge in {self.options.max_iter} "
+                          f"iterations (relative residual {self.last_residual:.2e}, rtol "
+                          f"{self.options.rtol:g})")
 
     def _diagnosed(self, exc, local_step, state) -> FibreBlowUp:
         """The guard stopped the step GMRES accepted with ``exc``.  It is

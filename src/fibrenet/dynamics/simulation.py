@@ -410,6 +410,16 @@ class Simulation:
         return np.linalg.norm(self.tau, axis=2) @ self.disc.w_tangent
 
     # ------------------------------------------------------------- stepping
+    @property
+    def affine_in_extra_velocity(self) -> bool:
+        """Whether a step's forces are affine in `extra_velocity` (one linear
+        solve at a linearisation fixed by the state: links, contacts at X^n
+        or at the extrapolated configuration, the lagged tension).  Not with
+        ``Sterics(linearise="predicted")``: its corrector finds and
+        linearises the contacts again at the predictor's solution, which
+        moves with the extra velocity."""
+        return self.sterics is None or self.sterics.linearise != "predicted"
+
     def assembly_configuration(self) -> tuple[np.ndarray, float]:
         """``(X_a, t_a)``: the node positions (n_fibres, N + 1, 3) and the time
         at which the coming step evaluates its mobility, its constraint

@@ -394,6 +394,9 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
         "mean_gmres_iterations": (sim.hydrodynamics.gmres_iterations
                                   / max(sim.hydrodynamics.steps, 1)
                                   if sim.hydrodynamics is not None else 0.0),
+        "mean_newton_updates": (sim.hydrodynamics.newton_updates
+                                / max(sim.hydrodynamics.steps, 1)
+                                if sim.hydrodynamics is not None else 0.0),
         "Conventions": "CF-1.8",
     })
     if ds.attrs.get("seed") is None:
