@@ -25,6 +25,12 @@ if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.en
 
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
+# compiled kernels are cached per source tree (`fibrenet._numba_cache`): first,
+# before any kernel is defined
+from . import _numba_cache  # noqa: E402
+
+_numba_cache.install()
+
 from .dynamics.flow import NoFlow, OscillatoryShear, SteadyShear  # noqa: E402
 from .dynamics.hydrodynamics import Hydrodynamics  # noqa: E402
 from .dynamics.simulation import (FibreBlowUp, Mobility, Simulation, Sterics,  # noqa: E402
