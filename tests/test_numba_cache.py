@@ -53,3 +53,19 @@ def test_kernels_are_cached_in_a_folder_of_their_source_tree(tmp_path):
     second = _run(copy, cache)
     assert second.parent == cache.resolve() and second != first
     assert _cached(second) == _cached(first)
+
+
+def test_an_unusable_cache_folder_is_reported_once_and_kernels_still_run(tmp_path):
+    """NUMBA_CACHE_DIR below a regular file: the folder cannot be made, the
+    kernels compile and run with numba's own locators (here the copied
+    tree's __pycache__), and the log says so once, not once per kernel."""
+    copy = tmp_path / "src"
+    shutil.copytree(PACKAGE, copy / "fibrenet", ignore=shutil.ignore_patterns("__pycache__"))
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(blocker / "cache"), PYTHONPATH=str(copy))
+    res = subprocess.run([sys.executable, "-c", CODE], env=env, capture_output=True, text=True,
+                         cwd=copy)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert res.stderr.count("is not writable") == 1, res.stderr[-3000:]
+    assert _cached(copy / "fibrenet")

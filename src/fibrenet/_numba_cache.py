@@ -32,7 +32,10 @@ log = logging.getLogger(__name__)
 #: the package folder: kernels defined in files below it are keyed
 PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 
-# the public names since numba 0.65, the underscored ones before
+#: the unwritable folder is reported once per process
+_warned: list = []
+
+# the public names of recent numba releases, the underscored ones of older ones
 _UserProvided = getattr(caching, "UserProvidedCacheLocator", None) or getattr(
     caching, "_UserProvidedCacheLocator")
 _CacheImplementation = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
@@ -61,10 +64,11 @@ class _SourceTreeLocator(_UserProvided):
         # the source-file mixin's constructor (the user-provided locator's
         # own requires NUMBA_CACHE_DIR); None if the folder is not writable
         locator = super(_UserProvided, cls).from_function(py_func, py_file)
-        if locator is None:
+        if locator is None and not _warned:
+            _warned.append(True)
             log.warning("numba cache folder %s is not writable: fibrenet's kernels are "
-                        "cached by numba's own rules, which miss changes in other files",
-                        cache_folder())
+                        "cached by numba's own rules, which miss changes in other files "
+                        "(set NUMBA_CACHE_DIR to a writable folder)", cache_folder())
         return locator
 
 
