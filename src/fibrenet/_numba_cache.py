@@ -77,6 +77,5 @@ def install() -> None:
     must run before the first fibrenet kernel is defined: numba picks a
     kernel's locator when the kernel is decorated."""
     classes = _CacheImplementation._locator_classes
-    if not any(c.__name__ == _SourceTreeLocator.__name__ and c.__module__ == __name__
-               for c in classes):
+    if _SourceTreeLocator not in classes:
         classes.insert(0, _SourceTreeLocator)

@@ -522,10 +522,9 @@ class HydrodynamicStep:
             # J v = T(x0 + v) - T(x0); the system matrix is I - J, right
             # preconditioned by the recycled P^-1 (the identity without)
             z = _precondition(self._rz, self._rw, order, L, Q[k]) if order.size else Q[k]
-            if h == 1.0:
-                w = z - (T(x0 + z) - Tx0)
-            else:
-                w = z - (T(x0 + h * z) - Tx0) / h
+            # (at h = 1 the products and quotient by h are exact: the same
+            # bits as without them)
+            w = z - (T(x0 + h * z) - Tx0) / h
             if recycle:
                 Zs[k] = z
                 AZ[k] = w
