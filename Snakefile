@@ -15,6 +15,18 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
+# The inter-fibre hydrodynamics' settings act only with shear.hydrodynamics:
+# true, and set without it they would be ignored. Checked before `validate`,
+# whose defaults would hide which keys the config files set.
+_shear = config.get("shear")
+if isinstance(_shear, dict) and _shear.get("hydrodynamics", False) is False:
+    _hydro = sorted(k for k in _shear if k.startswith("hydro_"))
+    if _hydro:
+        raise ValueError(
+            f"config keys {', '.join('shear.' + k for k in _hydro)}: no effect without "
+            f"'shear.hydrodynamics: true'; set it, or leave them out"
+        )
+
 validate(config, "workflow/schemas/config.schema.yaml")
 
 include: "workflow/rules/common.smk"

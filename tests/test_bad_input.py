@@ -200,6 +200,18 @@ SHEAR_CASES = [
     ("relax_ramp_above_one", ["--relax-ramp", "1.5"], 2, "relax_ramp"),
     ("relax_ramp_nan", ["--relax-ramp", "nan"], 2, "relax_ramp"),
     ("delta_negative", ["--delta", "-0.1"], 2, "delta"),
+    # options that act only with a switch, given without it (they would be
+    # ignored), also at their default value and abbreviated
+    ("hydro_tol_without_hydrodynamics", ["--hydro-tol", "1e-4"], 2,
+     "--hydro-tol has no effect without --hydrodynamics"),
+    ("hydro_abbreviated_without_hydrodynamics", ["--hydro-t", "1e-3", "--no-hydro-relax"], 2,
+     "--hydro-tol, --hydro-relax have no effect without --hydrodynamics"),
+    ("steric_linearise_without_sterics", ["--steric-linearise", "predicted"], 2,
+     "--steric-linearise has no effect without --sterics"),
+    ("steric_eps0_default_without_sterics", ["--no-sterics", "--steric-eps0", "1.0"], 2,
+     "--steric-eps0 has no effect without --sterics"),
+    ("relax_dt_without_relax_time", ["--relax-dt", "5e-4"], 2,
+     "--relax-dt has no effect without a --relax-time above 0"),
     ("out_is_network", ["--out", "{d}/net.nc"], 2, "same file as the input network"),
     ("out_missing_folder", ["--out", "{d}/nope/run.nc"], 2, "folder .* does not exist"),
     ("out_is_folder", ["--out", "{d}/sub"], 2, "is a folder"),

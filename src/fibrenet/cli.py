@@ -35,6 +35,29 @@ def _bench(args) -> int:
     return 0
 
 
+#: `fibrenet shear` options that act only with another setting: (their
+#: destinations, that setting, whether it is on). Given without it they
+#: would be ignored, so they are refused.
+_SHEAR_SWITCHES = (
+    (("steric_eps0", "steric_delta", "steric_scheme", "steric_linearise"), "--sterics",
+     lambda a: a.sterics),
+    (("relax_ramp", "relax_dt"), "a --relax-time above 0", lambda a: a.relax_time > 0),
+    (("hydro_tol", "hydro_rtol", "hydro_max_iter", "hydro_radius", "hydro_start",
+      "hydro_recycle", "hydro_relax"), "--hydrodynamics", lambda a: a.hydrodynamics),
+)
+
+
+def _check_switches(args) -> None:
+    """Refuse options given on the command line whose switch is off."""
+    for dests, switch, on in _SHEAR_SWITCHES:
+        given = [d for d in dests if d in args.given]
+        if given and not on(args):
+            one = len(given) == 1
+            names = ", ".join("--" + d.replace("_", "-") for d in given)
+            raise ValueError(f"{names} {'has' if one else 'have'} no effect without {switch}: "
+                             f"add it, or leave {'it' if one else 'them'} out")
+
+
 def _shear(args) -> int:
     from .runs.shear import ShearConfig, run_shear
 
@@ -54,6 +77,8 @@ def _shear(args) -> int:
         hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
         hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle,
         hydro_relax=args.hydro_relax)
+    cfg.validate()          # a wrong value first, then an option without its switch
+    _check_switches(args)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -241,7 +266,9 @@ class _Parser(argparse.ArgumentParser):
                      f"(see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
+    """The ``fibrenet`` parser; with ``defaults=False`` options left out of a
+    command line are left out of its namespace too (which options were given)."""
     parser = _Parser(
         prog="fibrenet", formatter_class=_Formatter,
         description="Cross-linked semiflexible fibre networks in viscous oscillatory shear. "
@@ -486,7 +513,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="resume a checkpoint written by other fibrenet code")
     g.add_argument("--stop-after-steps", type=int, default=None, help=argparse.SUPPRESS)
     g.set_defaults(func=_generate)
+    if not defaults:
+        for p in (parser, *sub.choices.values()):
+            for action in p._actions:
+                action.default = argparse.SUPPRESS
     return parser
+
+
+def _given_options(argv) -> frozenset:
+    """Destinations of the options that the command line `argv` sets itself."""
+    return frozenset(vars(build_parser(defaults=False).parse_args(argv)))
 
 
 def _classify(exc: BaseException) -> tuple[int, str]:
@@ -521,6 +557,8 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:              # usage errors (2), --help and --version (0)
         return int(exc.code or 0)
+    if args.command == "shear":        # which options it was given (_check_switches)
+        args.given = _given_options(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     # the code this process runs, as it is now (cached for every output)

@@ -274,6 +274,9 @@ def test_missing_seeds_names_key(workdir, tmp_path):
 @pytest.mark.parametrize("config, message", [
     ("shear: {cycles: 20, dt: 0.003}\n", "'shear.dt': 0.003 does not divide"),
     ("shear: {cycles: 20, dt: 0.002, samples_per_cycle: 300}\n", "'shear.dt'"),
+    ("shear: {hydro_tol: 1.0e-4, hydro_start: previous}\n",
+     "config keys shear.hydro_start, shear.hydro_tol: no effect without "
+     "'shear.hydrodynamics: true'"),
     ("sweep: {variant: nope, seed: 1, direction: x, amplitudes: [0.05]}\n", "'sweep.variant'"),
     ("frequency_sweep: {variant: nope, seed: 1, direction: x, amplitudes: [0.05],"
      " frequencies: [1], cycles: 5, steps_per_cycle: 500}\n", "'frequency_sweep.variant'"),
