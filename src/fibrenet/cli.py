@@ -35,25 +35,34 @@ def _bench(args) -> int:
     return 0
 
 
-#: `fibrenet shear` options that act only with another setting: (their
+#: options that act only with another setting, per command: (their
 #: destinations, that setting, whether it is on). Given without it they
-#: would be ignored, so they are refused.
-_SHEAR_SWITCHES = (
-    (("steric_eps0", "steric_delta", "steric_scheme", "steric_linearise"), "--sterics",
-     lambda a: a.sterics),
-    (("relax_ramp", "relax_dt"), "a --relax-time above 0", lambda a: a.relax_time > 0),
-    (("hydro_tol", "hydro_rtol", "hydro_max_iter", "hydro_radius", "hydro_start",
-      "hydro_recycle", "hydro_relax"), "--hydrodynamics", lambda a: a.hydrodynamics),
-)
+#: would be ignored, so they are refused (exit status 2, nothing written).
+_SWITCHES = {
+    "shear": (
+        (("steric_eps0", "steric_delta", "steric_scheme", "steric_linearise"), "--sterics",
+         lambda a: a.sterics),
+        (("relax_ramp", "relax_dt"), "a --relax-time above 0", lambda a: a.relax_time > 0),
+        (("hydro_tol", "hydro_rtol", "hydro_max_iter", "hydro_radius", "hydro_start",
+          "hydro_recycle", "hydro_relax"), "--hydrodynamics", lambda a: a.hydrodynamics),
+    ),
+    "generate": (
+        (("max_links_per_site",), "--site-model one_link_per_pair",
+         lambda a: a.site_model == "one_link_per_pair"),
+        (("binding_site_width", "window_rule"), "--site-model site_capacity",
+         lambda a: a.site_model == "site_capacity"),
+        (("steric_delta",), "a --steric-eps0 above 0", lambda a: a.steric_eps0 > 0),
+    ),
+}
 
 
-def _check_switches(args) -> None:
-    """Refuse options given on the command line whose switch is off."""
-    for dests, switch, on in _SHEAR_SWITCHES:
-        given = [d for d in dests if d in args.given]
-        if given and not on(args):
-            one = len(given) == 1
-            names = ", ".join("--" + d.replace("_", "-") for d in given)
+def _check_switches(args, given) -> None:
+    """Refuse options that the command line `given` sets while their switch is off."""
+    for dests, switch, on in _SWITCHES.get(args.command, ()):
+        named = [d for d in dests if d in given]
+        if named and not on(args):
+            one = len(named) == 1
+            names = ", ".join("--" + d.replace("_", "-") for d in named)
             raise ValueError(f"{names} {'has' if one else 'have'} no effect without {switch}: "
                              f"add it, or leave {'it' if one else 'them'} out")
 
@@ -77,8 +86,6 @@ def _shear(args) -> int:
         hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
         hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle,
         hydro_relax=args.hydro_relax)
-    cfg.validate()          # a wrong value first, then an option without its switch
-    _check_switches(args)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -557,13 +564,12 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:              # usage errors (2), --help and --version (0)
         return int(exc.code or 0)
-    if args.command == "shear":        # which options it was given (_check_switches)
-        args.given = _given_options(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     # the code this process runs, as it is now (cached for every output)
     code_version()
     try:
+        _check_switches(args, _given_options(argv))
         return args.func(args)
     except (Exception, KeyboardInterrupt, Interrupted) as exc:
         code, kind = _classify(exc)

@@ -215,10 +215,10 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
      "fallback_dt"),
     (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0003"], "fallback_dt"),
     (["--amplitude", "0.1", "--hydrodynamics", "--hydro-tol", "0.5"], "hydro_tol"),
-    (["--amplitude", "0.1", "--hydro-rtol", "1"], "hydro_rtol"),
-    (["--amplitude", "0.1", "--hydro-radius", "-1"], "hydro_radius"),
-    (["--amplitude", "0.1", "--hydro-start", "linear"], "hydro-start"),
-    (["--amplitude", "0.1", "--hydro-recycle", "-2"], "hydro_recycle"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--hydro-rtol", "1"], "hydro_rtol"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--hydro-radius", "-1"], "hydro_radius"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--hydro-start", "linear"], "hydro-start"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--hydro-recycle", "-2"], "hydro_recycle"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
