@@ -192,6 +192,7 @@ SHEAR_CASES = [
     ("mobility_foo", ["--mobility", "foo"], 2, "mobility"),
     ("theta_small", ["--theta", "0.3"], 2, "theta"),
     ("theta_one", ["--theta", "1.0"], 2, "theta"),
+    ("theta_with_bdf2", ["--theta", "0.6"], 2, "theta .0.6. has no effect with time_scheme bdf2"),
     ("rtol_zero", ["--solver-rtol", "0"], 2, "solver_rtol"),
     ("rtol_two", ["--solver-rtol", "2"], 2, "solver_rtol"),
     ("steric_eps0_negative", ["--sterics", "--steric-eps0", "-1"], 2, "steric_eps0"),

@@ -274,6 +274,8 @@ def test_missing_seeds_names_key(workdir, tmp_path):
 @pytest.mark.parametrize("config, message", [
     ("shear: {cycles: 20, dt: 0.003}\n", "'shear.dt': 0.003 does not divide"),
     ("shear: {cycles: 20, dt: 0.002, samples_per_cycle: 300}\n", "'shear.dt'"),
+    ("shear: {cycles: 20, dt: 0.002, theta: 0.6}\n",
+     "'shear.theta': 0.6 has no effect with time_scheme bdf2"),
     ("shear: {hydro_tol: 1.0e-4, hydro_start: previous}\n",
      "config keys shear.hydro_start, shear.hydro_tol: no effect without "
      "'shear.hydrodynamics: true'"),

@@ -37,6 +37,14 @@ if abs(_steps - round(_steps)) > 1e-6 * _steps or round(_steps) < 1:
         f"interval 1/samples_per_cycle = {1.0 / config['shear'].get('samples_per_cycle', 100):g}"
     )
 
+# theta sets the implicitness of crank_nicolson only (`fibrenet shear`
+# refuses another value with another scheme; refused here before any job)
+if config["shear"]["theta"] != 0.5 and config["shear"]["time_scheme"] != "crank_nicolson":
+    raise ValueError(
+        f"config key 'shear.theta': {config['shear']['theta']} has no effect with "
+        f"time_scheme {config['shear']['time_scheme']} (crank_nicolson only)"
+    )
+
 RUN = OUT + "/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
 MATRIX_RUNS = expand(
     RUN, variant=VARIANTS, amplitude=AMPLITUDES, direction=DIRECTIONS, seed=SEEDS

@@ -181,6 +181,10 @@ class ShearConfig:
             raise ValueError(f"solver_rtol must be in (0, 1), got {self.solver_rtol!r}")
         if not (isinstance(self.theta, (int, float)) and 0.5 <= self.theta < 1.0):
             raise ValueError(f"theta must be in [0.5, 1), got {self.theta!r}")
+        if self.theta != 0.5 and self.time_scheme != "crank_nicolson":
+            raise ValueError(f"theta ({self.theta}) has no effect with time_scheme "
+                             f"{self.time_scheme}: it sets the implicitness of "
+                             f"crank_nicolson only")
         if self.link_scheme not in ("explicit", "implicit"):
             raise ValueError(f"link_scheme must be explicit or implicit, got {self.link_scheme!r}")
         if not (math.isfinite(self.steric_eps0) and self.steric_eps0 >= 0):
