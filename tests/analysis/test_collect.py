@@ -111,3 +111,17 @@ def test_analyse_adds_signatures_per_subnetwork_and_connectivity(run_files):
     assert not [v for v in an.data_vars if v.startswith("variance_")]
     table = metrics_table(an)
     assert len(table) == 4 * 2 * 2 and "double_peak_g0" in table.columns
+
+
+def test_analyse_says_when_the_runs_hold_fewer_cycles_than_asked(run_files, caplog):
+    """Runs of 1.2 cycles hold one closed cycle: asked for 3, the analysis uses
+    it, records n_cycles = 1 and warns; 0 cycles is refused by name."""
+    _, paths = run_files
+    runs = collect_runs(paths)
+    with caplog.at_level("WARNING", logger="fibrenet.analysis.collect"):
+        an = analyse_collection(runs, n_cycles=3)
+    assert an.attrs["n_cycles"] == 1
+    assert "hold 1 closed cycle(s)" in caplog.text and "not the 3 asked for" in caplog.text
+    for bad in (0, -2, 2.5, True):
+        with pytest.raises(ValueError, match="n_cycles must be an integer >= 1"):
+            analyse_collection(runs, n_cycles=bad)

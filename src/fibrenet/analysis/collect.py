@@ -266,6 +266,8 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     for), ``run_id`` "<id a>+<id b>" and the other fields of single a.
     """
     wall0 = _time.perf_counter()
+    if isinstance(n_cycles, bool) or not isinstance(n_cycles, (int, np.integer)) or n_cycles < 1:
+        raise ValueError(f"n_cycles must be an integer >= 1, got {n_cycles!r}")
     check_collection(runs)
     freq = float(runs.attrs.get("frequency", 1.0))
     t = runs.time.values
@@ -277,6 +279,10 @@ def analyse_collection(runs: xr.Dataset, n_cycles: int = 5, n_modes: int = 10) -
     if use < 1:
         raise ValueError(f"runs: {t.size} samples hold no closed cycle of {per_cycle} + 1 "
                          f"samples; run at least a little more than one cycle")
+    if use < n_cycles:
+        log.warning("the runs hold %d closed cycle(s) of %d + 1 samples: analysing the last "
+                    "%d, not the %d asked for (recorded in the n_cycles attribute)",
+                    available, per_cycle, use, n_cycles)
     # object dtype: concatenating fixed-width '<U11' labels would truncate
     # 'hypothesised_10_2' (seen in a test)
     runs = runs.assign_coords(variant=np.array(runs.variant.values, dtype=object))
