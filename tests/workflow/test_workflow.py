@@ -274,6 +274,11 @@ def test_missing_seeds_names_key(workdir, tmp_path):
 @pytest.mark.parametrize("config, message", [
     ("shear: {cycles: 20, dt: 0.003}\n", "'shear.dt': 0.003 does not divide"),
     ("shear: {cycles: 20, dt: 0.002, samples_per_cycle: 300}\n", "'shear.dt'"),
+    ("shear: {cycles: 20, dt: 0.002, fallback_dt: [0.005]}\n",
+     "'shear.fallback_dt': [0.005] must decrease from shear.dt = 0.002"),
+    ("shear: {cycles: 20, dt: 0.002, fallback_dt: [0.001, 0.0003]}\n",
+     "'shear.fallback_dt': 0.0003 does not divide"),
+    ("shear: {cycles: 0.5, dt: 0.002}\n", "'shear.cycles': 0.5 cycles hold no closed cycle"),
     ("shear: {cycles: 20, dt: 0.002, theta: 0.6}\n",
      "'shear.theta': 0.6 has no effect with time_scheme bdf2"),
     ("shear: {hydro_tol: 1.0e-4, hydro_start: previous}\n",

@@ -26,15 +26,31 @@ if SWEEP["variant"] not in config["variants"]:
         f"the variants {VARIANTS}"
     )
 
-# What the schema cannot express: the shear time step must divide the
-# sampling interval 1/(f * samples_per_cycle) (f = 1), as `fibrenet shear`
-# requires; checked here so that `snakemake -n` refuses the config at once.
-_steps = 1.0 / (float(config["shear"].get("samples_per_cycle", 100))
-                * float(config["shear"]["dt"]))
-if abs(_steps - round(_steps)) > 1e-6 * _steps or round(_steps) < 1:
+# What the schema cannot express, checked here so that `snakemake -n`
+# refuses the config at once (as `fibrenet shear` would refuse every run):
+# the shear time step and each fallback step, decreasing from it, must divide
+# the sampling interval 1/(f * samples_per_cycle) (f = 1); and the runs must
+# hold a closed cycle (samples_per_cycle + 1 samples) for the analysis.
+_SPC = float(config["shear"].get("samples_per_cycle", 100))
+_previous = None
+for _key, _dt in [("shear.dt", config["shear"]["dt"])] + [
+        ("shear.fallback_dt", d) for d in config["shear"].get("fallback_dt", [])]:
+    _steps = 1.0 / (_SPC * float(_dt))
+    if abs(_steps - round(_steps)) > 1e-6 * _steps or round(_steps) < 1:
+        raise ValueError(
+            f"config key '{_key}': {_dt} does not divide the sampling "
+            f"interval 1/samples_per_cycle = {1.0 / _SPC:g}"
+        )
+    if _previous is not None and not _dt < _previous:
+        raise ValueError(
+            f"config key 'shear.fallback_dt': {config['shear']['fallback_dt']} must "
+            f"decrease from shear.dt = {config['shear']['dt']}"
+        )
+    _previous = _dt
+if float(config["shear"]["cycles"]) * _SPC < _SPC + 1:
     raise ValueError(
-        f"config key 'shear.dt': {config['shear']['dt']} does not divide the sampling "
-        f"interval 1/samples_per_cycle = {1.0 / config['shear'].get('samples_per_cycle', 100):g}"
+        f"config key 'shear.cycles': {config['shear']['cycles']} cycles hold no closed "
+        f"cycle of samples_per_cycle + 1 samples to analyse (at least 1 + 1/samples_per_cycle)"
     )
 
 # theta sets the implicitness of crank_nicolson only (`fibrenet shear`
