@@ -211,6 +211,8 @@ SHEAR_CASES = [
      "--steric-linearise has no effect without --sterics"),
     ("steric_eps0_default_without_sterics", ["--no-sterics", "--steric-eps0", "1.0"], 2,
      "--steric-eps0 has no effect without --sterics"),
+    ("solver_rtol_without_pcg", ["--link-scheme", "explicit", "--solver-rtol", "1e-6"], 2,
+     "--solver-rtol has no effect without --link-scheme implicit or --sterics"),
     ("relax_dt_without_relax_time", ["--relax-dt", "5e-4"], 2,
      "--relax-dt has no effect without a --relax-time above 0"),
     ("relax_ramp_without_relax_time", ["--relax-ramp", "0.5", "--relax-time", "0"], 2,

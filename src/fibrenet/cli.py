@@ -45,6 +45,9 @@ _SWITCHES = {
         (("relax_ramp", "relax_dt"), "a --relax-time above 0", lambda a: a.relax_time > 0),
         (("hydro_tol", "hydro_rtol", "hydro_max_iter", "hydro_radius", "hydro_start",
           "hydro_recycle", "hydro_relax"), "--hydrodynamics", lambda a: a.hydrodynamics),
+        # the coupled PCG: implicit links or implicit contacts
+        (("solver_rtol",), "--link-scheme implicit or --sterics with --steric-scheme implicit",
+         lambda a: a.link_scheme == "implicit" or (a.sterics and a.steric_scheme == "implicit")),
     ),
     "generate": (
         (("max_links_per_site",), "--site-model one_link_per_pair",

@@ -209,7 +209,7 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--direction", "w"], "direction"),
     (["--amplitude", "0.1", "--time-scheme", "crank_nicolson", "--theta", "0.4"], "theta"),
     (["--amplitude", "0.1", "--theta", "1.0"], "theta"),
-    (["--amplitude", "0.1", "--solver-rtol", "0"], "solver_rtol"),
+    (["--amplitude", "0.1", "--link-scheme", "implicit", "--solver-rtol", "0"], "solver_rtol"),
     (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.002"], "fallback_dt"),
     (["--amplitude", "0.1", "--dt", "0.001", "--fallback-dt", "0.0005", "0.0005"],
      "fallback_dt"),
