@@ -565,3 +565,34 @@ def test_the_coupled_step_meets_its_true_residual_with_predicted_contacts(linear
         assert hs.newton_updates == 0
     else:
         assert hs.newton_updates >= 3
+    assert hs.current_contact_steps == 0
+
+
+def test_a_predicted_step_whose_newton_iteration_fails_takes_the_contacts_at_x_n():
+    """Where the predicted contacts' Newton iteration does not meet rtol within
+    max_iter (on the same two fibres at rtol 1e-8 it needs 13-16 GMRES
+    iterations a step, the affine "current" step 7-9), the step is taken with
+    the contacts linearised at X^n: with max_iter 10, three such steps are
+    bitwise the steps of a "current" simulation, counted, and the options
+    are "predicted" again after each.  Where that fails too (max_iter 5), the
+    step stops as before, with the state and the options unchanged."""
+    runs = {}
+    for linearise in ("current", "predicted"):
+        sim = _cross_in_shear(linearise, 1e-8)
+        sim.hydrodynamics.options = Hydrodynamics(tol=1e-8, rtol=1e-8, max_iter=10)
+        for _ in range(3):
+            sim.step()
+            assert sim.sterics.linearise == linearise
+        runs[linearise] = sim
+    assert runs["current"].hydrodynamics.current_contact_steps == 0
+    assert runs["predicted"].hydrodynamics.current_contact_steps == 3
+    assert np.array_equal(runs["predicted"].positions, runs["current"].positions)
+    assert np.array_equal(runs["predicted"].hydrodynamics.last_induced,
+                          runs["current"].hydrodynamics.last_induced)
+    sim = _cross_in_shear("predicted", 1e-8)
+    sim.hydrodynamics.options = Hydrodynamics(tol=1e-8, rtol=1e-8, max_iter=5)
+    before = sim.get_state()
+    with pytest.raises(fibrenet.FibreBlowUp, match="did not converge in 5 iterations"):
+        sim.step()
+    assert sim.sterics.linearise == "predicted"
+    assert np.array_equal(sim.get_state()["xmp"], before["xmp"])

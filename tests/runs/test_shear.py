@@ -376,7 +376,7 @@ def test_run_with_inter_fibre_hydrodynamics_resumes_bitwise(tmp_path):
     full = run_shear(path, tmp_path / "full.nc", cfg)
     assert full.attrs["hydrodynamics"] == 1 and full.attrs["mean_gmres_iterations"] >= 1
     # no sterics: the step is affine in u_I, and GMRES's velocity is taken as it is
-    assert full.attrs["mean_newton_updates"] == 0
+    assert full.attrs["mean_newton_updates"] == 0 and full.attrs["current_contact_steps"] == 0
     local = run_shear(path, tmp_path / "local.nc", replace(cfg, hydrodynamics=False))
     assert local.attrs["hydrodynamics"] == 0 and local.attrs["mean_gmres_iterations"] == 0
     assert not np.allclose(full.shear_stress.values, local.shear_stress.values, rtol=1e-3)

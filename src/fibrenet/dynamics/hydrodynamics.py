@@ -58,7 +58,7 @@ from __future__ import annotations
 import logging
 import math
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
@@ -73,6 +73,10 @@ log = logging.getLogger(__name__)
 #: length of GMRES's probes where the local step is not affine in u,
 #: relative to the size of the velocity (`HydrodynamicStep.step`)
 _PROBE = 1e-3
+
+
+class _Unconverged(Exception):
+    """GMRES (or the Newton iteration around it) did not meet rtol in max_iter."""
 
 
 @dataclass(frozen=True)
@@ -308,6 +312,9 @@ class HydrodynamicStep:
         #: velocities GMRES returned and the step evaluated (one per GMRES
         #: run where the local step is not affine in u)
         self.newton_updates = 0
+        #: steps of a run with the predicted contacts whose Newton iteration
+        #: did not converge, taken with the contacts at X^n instead
+        self.current_contact_steps = 0
         self._last_iterations = 0
         self.last_residual = 0.0
         self.last_induced = self._u
@@ -438,59 +445,85 @@ class HydrodynamicStep:
             if _dot(d, d) <= _dot(x0, x0):
                 x0 += d
                 self.extrapolated_starts += 1
-        # GMRES's evaluations are not steps: the divergence guard judges only
-        # the step it accepts.  The start is often accepted as it is, so it is
-        # evaluated as a step, and again as a trial only if the guard stops it
-        sim.keep_step_system = self.reuse_system
-        try:
+        def iterate(x0):
+            """GMRES (and, where T is not affine, Newton) from x0: the step,
+            or _Unconverged when max_iter iterations do not meet rtol."""
+            # GMRES's evaluations are not steps: the divergence guard judges only
+            # the step it accepts.  The start is often accepted as it is, so it is
+            # evaluated as a step, and again as a trial only if the guard stops it
+            sim.keep_step_system = self.reuse_system
             try:
-                Tx0 = T(x0, trial=False)
-            finally:
-                sim.keep_step_system = False
-        except FibreBlowUp as stop:
-            Tx0 = T(x0)
-            if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:
-                # the start is the step, and the guard stops it
-                raise self._diagnosed(stop, local_step, state) from None
-        # GMRES solves the step's linear system.  Where the local step is
-        # not affine in u (the predicted contacts, re-found at the
-        # predictor's solution), that system is the linearisation about the
-        # start, and the step is an inexact Newton iteration: the velocity
-        # GMRES returns is evaluated, and if its true residual |T(x) - x| is
-        # above rtol, GMRES runs again from it, within the same max_iter
-        affine = sim.affine_in_extra_velocity
-        done = 0
-        while True:
-            r0 = Tx0 - x0
-            scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
-            beta = math.sqrt(_dot(r0, r0))
-            self.last_residual = beta / scale
-            if beta <= opts.rtol * scale:
-                # the last local step, taken with x0, is the step: keep it
-                return self._finish(x0.reshape(shape), done)
-            if done >= opts.max_iter:
-                self._not_converged(state)
-            # the directions are probed at the velocity's own scale where T
-            # is not affine (a finite-difference Jacobian), at unit length
-            # where it is (exact, and bitwise the step of the affine code)
-            h = 1.0 if affine else _PROBE * max(math.sqrt(_dot(x0, x0)), scale)
-            x, k_done, converged, pairs = self._gmres(T, x0, Tx0, r0, beta, scale, h,
-                                                      opts.max_iter - done)
-            done += k_done
-            if not converged:
-                self._not_converged(state)
-            try:
-                local_step(x, trial=False)
+                try:
+                    Tx0 = T(x0, trial=False)
+                finally:
+                    sim.keep_step_system = False
             except FibreBlowUp as stop:
-                raise self._diagnosed(stop, local_step, state) from None
-            if pairs is not None:
-                self._rz, self._rw, self._gram = _extend_pairs(
-                    self._rz, self._rw, self._gram, *pairs, opts.recycle)
-            if affine:
-                return self._finish(x.reshape(shape), done)
-            x0, Tx0 = x, self._apply(op, self._total_force()).ravel()
-            self.newton_updates += 1
-            log.debug("GMRES from the Newton update, %d iterations so far", done)
+                Tx0 = T(x0)
+                if _dot(Tx0 - x0, Tx0 - x0) <= (opts.rtol * math.sqrt(_dot(Tx0, Tx0))) ** 2:
+                    # the start is the step, and the guard stops it
+                    raise self._diagnosed(stop, local_step, state) from None
+            # GMRES solves the step's linear system.  Where the local step is
+            # not affine in u (the predicted contacts, re-found at the
+            # predictor's solution), that system is the linearisation about the
+            # start, and the step is an inexact Newton iteration: the velocity
+            # GMRES returns is evaluated, and if its true residual |T(x) - x| is
+            # above rtol, GMRES runs again from it, within the same max_iter
+            affine = sim.affine_in_extra_velocity
+            done = 0
+            while True:
+                r0 = Tx0 - x0
+                scale = max(math.sqrt(_dot(Tx0, Tx0)), 1e-300)
+                beta = math.sqrt(_dot(r0, r0))
+                self.last_residual = beta / scale
+                if beta <= opts.rtol * scale:
+                    # the last local step, taken with x0, is the step: keep it
+                    return self._finish(x0.reshape(shape), done)
+                if done >= opts.max_iter:
+                    raise _Unconverged
+                # the directions are probed at the velocity's own scale where T
+                # is not affine (a finite-difference Jacobian), at unit length
+                # where it is (exact, and bitwise the step of the affine code)
+                h = 1.0 if affine else _PROBE * max(math.sqrt(_dot(x0, x0)), scale)
+                x, k_done, converged, pairs = self._gmres(T, x0, Tx0, r0, beta, scale, h,
+                                                          opts.max_iter - done)
+                done += k_done
+                if not converged:
+                    raise _Unconverged
+                try:
+                    local_step(x, trial=False)
+                except FibreBlowUp as stop:
+                    raise self._diagnosed(stop, local_step, state) from None
+                if pairs is not None:
+                    self._rz, self._rw, self._gram = _extend_pairs(
+                        self._rz, self._rw, self._gram, *pairs, opts.recycle)
+                if affine:
+                    return self._finish(x.reshape(shape), done)
+                x0, Tx0 = x, self._apply(op, self._total_force()).ravel()
+                self.newton_updates += 1
+                log.debug("GMRES from the Newton update, %d iterations so far", done)
+
+        try:
+            return iterate(x0)
+        except _Unconverged:
+            if sim.affine_in_extra_velocity:
+                self._not_converged(state)
+        # With the predicted contacts T is not smooth (a contact entering or
+        # leaving between evaluations, the kink of the clipped pair Hessian),
+        # and Newton can cycle without meeting rtol.  This step is then taken
+        # with the contacts linearised at X^n: affine in u, and first order
+        # in dt for this step, as every step with "current"
+        self.current_contact_steps += 1
+        log.info("step %d: the predicted contacts' Newton iteration did not meet rtol %g in "
+                 "%d GMRES iterations (relative residual %.2e); this step takes the contacts "
+                 "at X^n", sim.step_count + 1, opts.rtol, opts.max_iter, self.last_residual)
+        sterics = sim.sterics
+        sim.sterics = replace(sterics, linearise="current")
+        try:
+            return iterate(x0)
+        except _Unconverged:
+            self._not_converged(state)
+        finally:
+            sim.sterics = sterics
 
     def _gmres(self, T, x0, Tx0, r0, beta, scale, h, m):
         """At most ``m`` GMRES iterations on ``(I - J) v = r0`` with ``J z =

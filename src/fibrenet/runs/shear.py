@@ -397,6 +397,8 @@ def _output_dataset(sim, net, cfg, times, stress_solver, min_distance, run_id, n
         "mean_newton_updates": (sim.hydrodynamics.newton_updates
                                 / max(sim.hydrodynamics.steps, 1)
                                 if sim.hydrodynamics is not None else 0.0),
+        "current_contact_steps": (sim.hydrodynamics.current_contact_steps
+                                  if sim.hydrodynamics is not None else 0),
         "Conventions": "CF-1.8",
     })
     if ds.attrs.get("seed") is None:
