@@ -513,9 +513,10 @@ class HydrodynamicStep:
         # with the contacts linearised at X^n: affine in u, and first order
         # in dt for this step, as every step with "current"
         self.current_contact_steps += 1
-        log.info("step %d: the predicted contacts' Newton iteration did not meet rtol %g in "
-                 "%d GMRES iterations (relative residual %.2e); this step takes the contacts "
-                 "at X^n", sim.step_count + 1, opts.rtol, opts.max_iter, self.last_residual)
+        log.info("step %d (t = %.6g): the predicted contacts' Newton iteration did not meet "
+                 "rtol %g in %d GMRES iterations (relative residual %.2e); this step takes the "
+                 "contacts at X^n", int(state["step_count"]), float(state["time"]), opts.rtol,
+                 opts.max_iter, self.last_residual)
         sterics = sim.sterics
         sim.sterics = replace(sterics, linearise="current")
         try:
