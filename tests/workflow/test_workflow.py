@@ -173,6 +173,23 @@ def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdi
     assert "--binding-site-width 0.1 " in generate[0] and "--dt 5e-05 " in generate[0]
 
 
+def test_hydro_predicted_dt_layer_plans_the_pairs_at_the_fallback_step(workdir):
+    """config/hydro_predicted_dt1e-3.yaml, layered on hydro_predicted.yaml:
+    the same coupled runs at dt = 1e-3 (the step their references fell back
+    to), falling back to 5e-4, into results/hydro_predicted_dt1e-3."""
+    target = "results/hydro_predicted_dt1e-3/runs/single_lp5/gamma1.0/x/seed1.nc"
+    res = snakemake(workdir, "-n", "--printshellcmds", target, "--configfile",
+                    "config/hydro_predicted.yaml", "config/hydro_predicted_dt1e-3.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 1
+    line = shear[0]
+    assert f"--out {target} " in line
+    assert "--dt 0.001 " in line and "--fallback-dt 0.0005 " in line
+    assert "--steric-linearise predicted " in line and "--relax-dt 0.0005 " in line
+    assert "--hydrodynamics " in line and "--no-hydro-relax" in line
+
+
 def test_predicted_layer_plans_the_matrix_with_the_second_order_contacts(workdir):
     """config/predicted.yaml: the 90 runs of the matrix with the contacts
     linearised again at each step's first solution and the relaxation at
