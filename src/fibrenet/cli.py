@@ -88,7 +88,7 @@ def _shear(args) -> int:
         hydro_tol=args.hydro_tol, hydro_rtol=args.hydro_rtol,
         hydro_max_iter=args.hydro_max_iter, hydro_radius=args.hydro_radius,
         hydro_start=args.hydro_start, hydro_recycle=args.hydro_recycle,
-        hydro_relax=args.hydro_relax)
+        hydro_relax=args.hydro_relax, substeps_on_stop=args.substeps_on_stop)
     run_shear(args.network, args.out, cfg, checkpoint_path=args.checkpoint,
               checkpoint_interval=args.checkpoint_interval,
               stop_after_steps=args.stop_after_steps,
@@ -323,6 +323,10 @@ def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
                    help="smaller time steps, decreasing: if the divergence guard stops the "
                         "run, start again from the network at the next one (recorded in the "
                         "output)")
+    s.add_argument("--substeps-on-stop", type=int, default=0, metavar="K",
+                   help="a step the divergence guard stops is first taken again as K steps "
+                        "of dt/K (K >= 2), and the run goes on at dt (recorded in the "
+                        "output); 0: off")
     s.add_argument("--samples-per-cycle", type=int, default=100, help="stress samples per cycle")
     s.add_argument("--crosslink-stiffness", type=float, default=800.0,
                    help="cross-linker spring constant K_c, mu f l")

@@ -219,6 +219,9 @@ def test_interrupted_run_with_sterics_resumes_bitwise(tmp_path, monkeypatch):
     (["--amplitude", "0.1", "--hydrodynamics", "--hydro-radius", "-1"], "hydro_radius"),
     (["--amplitude", "0.1", "--hydrodynamics", "--hydro-start", "linear"], "hydro-start"),
     (["--amplitude", "0.1", "--hydrodynamics", "--hydro-recycle", "-2"], "hydro_recycle"),
+    (["--amplitude", "0.1", "--substeps-on-stop", "1"], "substeps_on_stop"),
+    (["--amplitude", "0.1", "--substeps-on-stop", "-2"], "substeps_on_stop"),
+    (["--amplitude", "0.1", "--hydrodynamics", "--substeps-on-stop", "2"], "substeps_on_stop"),
 ])
 def test_cli_bad_input_exits_2_naming_the_field(tmp_path, capsys, args, field):
     from fibrenet.cli import main
@@ -345,6 +348,27 @@ def test_guard_stop_starts_again_at_the_fallback_dt(tmp_path):
     assert not (tmp_path / "g.nc").exists()
 
 
+def test_substeps_do_not_rescue_a_time_step_too_large_everywhere(tmp_path):
+    """On the guard network every step from step 9 diverges at dt = 1e-3
+    (explicit links): with ``substeps_on_stop = 2`` step 9 is sub-stepped,
+    step 10 stops again within `SUBSTEP_MIN_GAP` and ends the attempt; the
+    fallback at 5e-4 never stops and is bitwise the run without the option."""
+    import json
+
+    path = _guard_network(tmp_path)
+    with pytest.raises(fibrenet.FibreBlowUp, match="dt is too large here"):
+        run_shear(path, tmp_path / "a.nc", _guard_cfg(dt=1e-3, substeps_on_stop=2))
+    plain = run_shear(path, tmp_path / "p.nc", _guard_cfg(dt=1e-3, fallback_dt=(5e-4,)))
+    ds = run_shear(path, tmp_path / "s.nc", _guard_cfg(dt=1e-3, fallback_dt=(5e-4,),
+                                                      substeps_on_stop=2))
+    for name in ("stress", "shear_stress", "final_positions"):
+        assert np.array_equal(ds[name].values, plain[name].values), name
+    assert json.loads(ds.attrs["substepped_steps"]) == []
+    assert json.loads(plain.attrs["substepped_steps"]) == []
+    stops = json.loads(ds.attrs["guard_stops"])
+    assert [s["dt"] for s in stops] == [1e-3] and "dt is too large here" in stops[0]["reason"]
+
+
 def test_fallback_attempt_resumes_from_its_checkpoint(tmp_path):
     """Stopped in the fallback attempt, the rerun resumes that attempt (it does
     not start again at the first dt) and ends bitwise as the uninterrupted
@@ -426,18 +450,19 @@ def test_late_options_at_their_default_keep_the_run_identity():
     assert cfg.hydro_start == "extrapolated"
     old = {k: v for k, v in asdict(cfg).items()
            if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle",
-                        "hydro_relax")}
+                        "hydro_relax", "substeps_on_stop")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert cfg.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(cfg, hydro_start="previous").digest("abc") == cfg.digest("abc")
     assert replace(cfg, steric_linearise="predicted").digest("abc") != cfg.digest("abc")
     assert replace(cfg, relax_dt=5e-4).digest("abc") != cfg.digest("abc")
+    assert replace(cfg, substeps_on_stop=2).digest("abc") != cfg.digest("abc")
     # with the interactions: a run made with the previous start before the
     # option existed keeps its identity; the default start is another run
     hi = replace(cfg, hydrodynamics=True, hydro_start="previous")
     old = {k: v for k, v in asdict(hi).items()
            if k not in ("steric_linearise", "relax_dt", "hydro_start", "hydro_recycle",
-                        "hydro_relax")}
+                        "hydro_relax", "substeps_on_stop")}
     blob = json.dumps({"config": old, "network": "abc"}, sort_keys=True)
     assert hi.digest("abc") == hashlib.sha256(blob.encode()).hexdigest()[:16]
     assert replace(hi, hydro_start="extrapolated").digest("abc") != hi.digest("abc")

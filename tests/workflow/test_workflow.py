@@ -173,6 +173,28 @@ def test_hydro_sterics_layer_plans_the_matrix_model_with_the_interactions(workdi
     assert "--binding-site-width 0.1 " in generate[0] and "--dt 5e-05 " in generate[0]
 
 
+def test_substeps_on_stop_reaches_the_runs_and_is_refused_with_hydrodynamics(workdir, tmp_path):
+    """``shear.substeps_on_stop: 2`` adds `--substeps-on-stop 2` to every
+    shear run (the matrix without it keeps its command); with the inter-fibre
+    hydrodynamics `snakemake -n` refuses the config by its key."""
+    layer = tmp_path / "sub.yaml"
+    layer.write_text("results: results/sub\nshear: {substeps_on_stop: 2}\n")
+    res = snakemake(workdir, "-n", "--printshellcmds", "runs", "--configfile", str(layer))
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 90 and all("--fallback-dt 0.001 --substeps-on-stop 2 " in line
+                                    for line in shear)
+    matrix = snakemake(workdir, "-n", "--printshellcmds", "runs")
+    assert matrix.returncode == 0 and "--substeps-on-stop" not in matrix.stdout
+    layer.write_text("results: results/sub\nshear: {substeps_on_stop: 2, hydrodynamics: true}\n")
+    res = snakemake(workdir, "-n", "runs", "--configfile", str(layer))
+    assert res.returncode != 0
+    assert "shear.substeps_on_stop" in res.stderr + res.stdout
+    layer.write_text("results: results/sub\nshear: {substeps_on_stop: 1}\n")
+    res = snakemake(workdir, "-n", "runs", "--configfile", str(layer))
+    assert res.returncode != 0 and "substeps_on_stop" in res.stderr + res.stdout
+
+
 def test_hydro_predicted_dt_layer_plans_the_pairs_at_the_fallback_step(workdir):
     """config/hydro_predicted_dt1e-3.yaml, layered on hydro_predicted.yaml:
     the same coupled runs at dt = 1e-3 (the step their references fell back

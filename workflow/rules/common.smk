@@ -61,6 +61,13 @@ if config["shear"]["theta"] != 0.5 and config["shear"]["time_scheme"] != "crank_
         f"time_scheme {config['shear']['time_scheme']} (crank_nicolson only)"
     )
 
+# sub-stepping a stopped step is for runs without inter-fibre hydrodynamics
+if config["shear"].get("substeps_on_stop", 0) and config["shear"].get("hydrodynamics", False):
+    raise ValueError(
+        "config key 'shear.substeps_on_stop': not available with 'shear.hydrodynamics: "
+        "true' (the coupled step's GMRES start follows the sequence of steps)"
+    )
+
 RUN = OUT + "/runs/{variant}/gamma{amplitude}/{direction}/seed{seed}.nc"
 MATRIX_RUNS = expand(
     RUN, variant=VARIANTS, amplitude=AMPLITUDES, direction=DIRECTIONS, seed=SEEDS
@@ -171,7 +178,8 @@ def steric_args(sh=None):
 def shear_options(sh):
     """Every `fibrenet shear` option set by the shear settings `sh` (a
     `shear` section), except amplitude, direction, EI and variant
-    (`--fallback-dt` and the inter-fibre hydrodynamics only when set, so that
+    (`--fallback-dt`, `--substeps-on-stop` and the inter-fibre hydrodynamics
+    only when set, so that
     runs made without them are not rerun by the params trigger)."""
     return (
         f"--cycles {sh['cycles']} --dt {sh['dt']} "
@@ -183,6 +191,7 @@ def shear_options(sh):
         f"--theta {sh.get('theta', 0.5)}"
         + (" --fallback-dt " + " ".join(str(d) for d in sh["fallback_dt"])
            if sh.get("fallback_dt") else "")
+        + (f" --substeps-on-stop {sh['substeps_on_stop']}" if sh.get("substeps_on_stop") else "")
         + (f" --hydrodynamics --hydro-tol {sh.get('hydro_tol', 1e-3)} "
            f"--hydro-rtol {sh.get('hydro_rtol', 1e-3)} "
            f"--hydro-max-iter {sh.get('hydro_max_iter', 40)}"

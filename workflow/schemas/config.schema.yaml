@@ -104,6 +104,12 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         default: []
         description: "smaller time steps, decreasing: a run the divergence guard stops starts again from the network at the next one"
+      substeps_on_stop:
+        type: integer
+        minimum: 0
+        not: {const: 1}
+        default: 0
+        description: "0: off; k >= 2: a shear step the divergence guard stops is first taken again as k steps of dt/k and the run goes on at dt"
       hydrodynamics: {type: boolean, default: false, description: "inter-fibre hydrodynamics in every step"}
       hydro_tol: {type: number, minimum: 1.0e-12, maximum: 0.1, default: 1.0e-3, description: "Ewald sum accuracy"}
       hydro_rtol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-3, description: "GMRES relative residual"}

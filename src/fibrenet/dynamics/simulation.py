@@ -44,6 +44,11 @@ __all__ = ["straight_fibres", "Simulation", "Mobility", "Sterics", "FibreBlowUp"
 
 log = logging.getLogger(__name__)
 
+#: a stopped step within this many steps of one already taken as sub-steps
+#: raises (`Simulation`, ``substeps_on_stop``): sub-steps are for a single
+#: violent event, not for a time step that is too large everywhere
+SUBSTEP_MIN_GAP = 10
+
 class Simulation:
     """Inextensible slender-body fibres in a background shear flow.
 
@@ -172,6 +177,17 @@ class Simulation:
         0.015 l); an unstable step grows geometrically, so the guard stops
         it long before any value overflows.
 
+    substeps_on_stop : int
+        0 (default): a step that fails or diverges raises `FibreBlowUp`.
+        k >= 2: such a step is first taken again from the same state as k
+        steps of dt/k, the first of them as the scheme's start (backward
+        Euler for BDF2 and Crank-Nicolson), and the run goes on at dt with
+        X^n and the new state as its history.  The step raises if a
+        sub-step fails too, or if it comes within `SUBSTEP_MIN_GAP` steps
+        of the last step so taken (then dt is too large there, not for one
+        event).  Each retaken step is recorded in `substepped_steps`.  Not
+        with ``hydrodynamics``.
+
     A step also fails with `FibreBlowUp` when a kernel reports a non-finite
     value or a singular system, when the coupled solve does not converge, or
     when the stress is not finite.
@@ -189,7 +205,8 @@ class Simulation:
                  implicit_tension: bool = True, sterics: Sterics | None = None,
                  max_step_displacement: float = 0.25,
                  preconditioner: str = "block_jacobi", coarse_modes: int = 6,
-                 coarse_refresh: int = COARSE_REFRESH, hydrodynamics=None):
+                 coarse_refresh: int = COARSE_REFRESH, hydrodynamics=None,
+                 substeps_on_stop: int = 0):
         X = check_positions(positions)
         n_tangent = X.shape[1] - 1
         if volume is None:  # the periodic cell (box is validated below)
@@ -199,6 +216,16 @@ class Simulation:
                             ("max_step_displacement", max_step_displacement)):
             check_positive(name, value)
         self.max_step_displacement = float(max_step_displacement)
+        if (isinstance(substeps_on_stop, bool) or not isinstance(substeps_on_stop, (int, np.integer))
+                or substeps_on_stop < 0 or substeps_on_stop == 1):
+            raise ValueError(f"substeps_on_stop must be 0 (off) or an integer >= 2, "
+                             f"got {substeps_on_stop!r}")
+        if substeps_on_stop and hydrodynamics is not None:
+            raise ValueError("substeps_on_stop: not available with hydrodynamics (the coupled "
+                             "step's GMRES start follows the sequence of steps)")
+        self.substeps_on_stop = int(substeps_on_stop)
+        #: the steps (step_count before each) retaken as `substeps_on_stop` sub-steps
+        self.substepped_steps: list[int] = []
         if radius >= 0.5 * length:
             raise ValueError(f"radius must be much smaller than the length, got {radius!r}")
         ei = per_fibre_stiffness(bending_stiffness, X.shape[0])
@@ -454,7 +481,60 @@ class Simulation:
         consistent with the forces).  Returns and raises as `local_step`."""
         if self.hydrodynamics is not None:
             return self.hydrodynamics.step()
-        return self.local_step()
+        if not self.substeps_on_stop:
+            return self.local_step()
+        try:
+            return self.local_step()
+        except FibreBlowUp as stop:
+            return self._substepped_step(stop)
+
+    def _substepped_step(self, stop: FibreBlowUp) -> tuple[np.ndarray, np.ndarray]:
+        """The step that raised ``stop`` (the state is still that before
+        it), taken as `substeps_on_stop` steps of dt/k from the same state,
+        the first without history; then the state at t_{n+1} with X^n as
+        its history, as after a step of dt.  The stress returned is the
+        last sub-step's if the scheme reports it at the end of the step
+        (BDF2), else the mean of the sub-steps' (their midpoints).  If a
+        sub-step fails, the state before the step is restored and
+        `FibreBlowUp` raised for the step."""
+        k = self.substeps_on_stop
+        n = self.step_count
+        if self.substepped_steps and n - self.substepped_steps[-1] < SUBSTEP_MIN_GAP:
+            raise FibreBlowUp(stop.step, stop.time, stop.fibre,
+                              f"{stop.reason}; the step {n - self.substepped_steps[-1]} steps "
+                              f"before was taken as sub-steps already: dt is too large here, "
+                              f"not for one event", stop.hint) from None
+        state = self.get_state()
+        dt, time0 = self.dt, self._time0
+        at_end = SCHEMES[self.time_scheme].stress_offset == 1.0
+        self.dt = dt / k
+        self._time0, self.step_count = self.time, 0
+        self._tau_prev = self._xmp_prev = None
+        try:
+            for j in range(k):
+                fibre, other = self.local_step()
+                if j == 0 or at_end:
+                    fibre_sum, other_sum = fibre, other
+                else:
+                    fibre_sum, other_sum = fibre_sum + fibre, other_sum + other
+        except FibreBlowUp as sub:
+            self.dt, self._time0 = dt, time0
+            self.set_state(state)
+            raise FibreBlowUp(stop.step, stop.time, stop.fibre,
+                              f"{stop.reason}; taken again as {k} steps of dt/{k}, step "
+                              f"{j + 1} of them failed too (fibre {sub.fibre}: {sub.reason})",
+                              stop.hint) from None
+        self.dt, self._time0 = dt, time0
+        self.step_count = n + 1
+        self.time = time0 + self.step_count * dt
+        if SCHEMES[self.time_scheme].history:
+            self._tau_prev = np.array(state["tau"])
+            self._xmp_prev = np.array(state["xmp"])
+        self.substepped_steps.append(n)
+        log.info("%s; taken as %d steps of dt/%d", stop, k, k)
+        if at_end:
+            return fibre_sum, other_sum
+        return fibre_sum / k, other_sum / k
 
     def local_step(self, trial: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Advance one time step with each fibre's own mobility (plus
@@ -809,7 +889,8 @@ class Simulation:
                  "last_forces": self.last_forces.copy(),
                  # the counters and the kept coarse operator (a resumed run
                  # preconditions alike)
-                 **self.solver.get_state()}
+                 **self.solver.get_state(),
+                 "substepped_steps": np.array(self.substepped_steps, dtype=np.int64)}
         if self._tau_prev is not None:
             state["tau_prev"] = self._tau_prev.copy()
             state["xmp_prev"] = self._xmp_prev.copy()
@@ -830,6 +911,8 @@ class Simulation:
         self.last_forces[:] = state["last_forces"]
         self._alpha[:] = state["alpha"]
         self.solver.set_state(state)
+        self.substepped_steps = ([int(v) for v in state["substepped_steps"]]
+                                 if "substepped_steps" in state else [])
         if "tau_prev" in state:
             self._tau_prev = np.array(state["tau_prev"])
             self._xmp_prev = np.array(state["xmp_prev"])

@@ -18,7 +18,7 @@ __all__ = ["ShearConfig"]
 #: that value keeps the digest it had before the option existed (for
 #: ``hydro_start`` this is not today's default, "extrapolated")
 _LATE_DEFAULTS = {"steric_linearise": "current", "relax_dt": None, "hydro_start": "previous",
-                  "hydro_recycle": 0, "hydro_relax": True}
+                  "hydro_recycle": 0, "hydro_relax": True, "substeps_on_stop": 0}
 
 
 @dataclass
@@ -86,6 +86,14 @@ class ShearConfig:
         The output records the time step used (``dt`` of its ``config``), the
         one asked for (``dt_requested``) and every stop (``guard_stops``).
         Empty (default): a stop ends the run.
+    substeps_on_stop : int
+        0 (default): a shear step that the divergence guard stops (or whose
+        solve fails) stops the attempt at this dt. k >= 2: that step is
+        first taken again from the same state as k steps of dt/k and the
+        run goes on at dt (`Simulation`, ``substeps_on_stop``); the output
+        lists the steps so taken (``substepped_steps``). Only a step whose
+        sub-steps fail too stops the attempt. The zero-strain relaxation
+        is not sub-stepped. Not with ``hydrodynamics``.
     hydrodynamics : bool
         Inter-fibre hydrodynamics (`fibrenet.Hydrodynamics`: the periodic
         sheared Ewald sum over the other fibres and the images, coupled by
@@ -139,6 +147,7 @@ class ShearConfig:
     hydro_start: str = Hydrodynamics.start
     hydro_recycle: int = Hydrodynamics.recycle
     hydro_relax: bool = True
+    substeps_on_stop: int = 0
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -164,6 +173,12 @@ class ShearConfig:
             previous = v
         if not isinstance(self.hydrodynamics, bool):
             raise ValueError(f"hydrodynamics must be true or false, got {self.hydrodynamics!r}")
+        k = self.substeps_on_stop
+        if isinstance(k, bool) or not isinstance(k, int) or k < 0 or k == 1:
+            raise ValueError(f"substeps_on_stop must be 0 (off) or an integer >= 2, got {k!r}")
+        if k and self.hydrodynamics:
+            raise ValueError("substeps_on_stop is not available with hydrodynamics (the "
+                             "coupled step's GMRES start follows the sequence of steps)")
         if not isinstance(self.hydro_relax, bool):
             raise ValueError(f"hydro_relax must be true or false, got {self.hydro_relax!r}")
         self.hydrodynamics_options()

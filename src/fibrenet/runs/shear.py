@@ -167,7 +167,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                  "shifts": relabel(net.link_shifts, cfg.direction),
                  "rest_lengths": net.rest_lengths}
 
-        def make_sim(positions, flow_, dt=cfg.dt, hydro=True):
+        def make_sim(positions, flow_, dt=cfg.dt, hydro=True, substeps=0):
             return Simulation(positions, radius=net.radius,
                               bending_stiffness=ei, dt=dt, flow=flow_,
                               mobility=Mobility(cfg.finite_part, cfg.delta, cfg.viscosity),
@@ -177,9 +177,11 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                               link_scheme=cfg.link_scheme, time_scheme=cfg.time_scheme,
                               theta=cfg.theta, implicit_tension=cfg.implicit_tension,
                               solver_rtol=cfg.solver_rtol, sterics=sterics,
-                              hydrodynamics=cfg.hydrodynamics_options() if hydro else None)
+                              hydrodynamics=cfg.hydrodynamics_options() if hydro else None,
+                              substeps_on_stop=substeps)
 
-        sim = make_sim(relabel(net.positions, cfg.direction), flow)
+        sim = make_sim(relabel(net.positions, cfg.direction), flow,
+                       substeps=cfg.substeps_on_stop)
         min_distance = [np.inf]
         #: relaxation summary: [steps, sigma_fg at its first step, at its last, min distance]
         relax_info = np.array([0.0, np.nan, np.nan, np.nan])
@@ -243,7 +245,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
                 relax_info = np.array([n_relax, sig[0], sig[-1], relax.min_steric_distance])
                 log.info("relaxed %d steps at zero strain: sigma_fg %.4g -> %.4g, closest steric "
                          "approach %.3g", n_relax, sig[0], sig[-1], relax.min_steric_distance)
-                sim = make_sim(relax.positions, flow)
+                sim = make_sim(relax.positions, flow, substeps=cfg.substeps_on_stop)
             if sim.step_count == 0:
                 # the prestress: one step of the network as the shear finds it, without
                 # flow, in a throwaway simulation (the run itself is unchanged)
@@ -308,6 +310,7 @@ def run_shear(network_path, out_path, cfg: ShearConfig, checkpoint_path=None,
             ds.attrs.update({k: str(v) for k, v in (labels or {}).items()})
             ds.attrs["dt_requested"] = dt_requested
             ds.attrs["guard_stops"] = json.dumps(stops)
+            ds.attrs["substepped_steps"] = json.dumps(sim.substepped_steps)
             ds.attrs["resumed"] = len(resumes)
             ds.attrs["resume_history"] = json.dumps(resumes)
             ds.attrs["wall_seconds"] = float(_time.perf_counter() - wall0)
