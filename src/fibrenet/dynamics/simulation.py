@@ -524,6 +524,10 @@ class Simulation:
                               f"{stop.reason}; taken again as {k} steps of dt/{k}, step "
                               f"{j + 1} of them failed too (fibre {sub.fibre}: {sub.reason})",
                               stop.hint) from None
+        except BaseException:
+            self.dt, self._time0 = dt, time0           # any other error: the state before
+            self.set_state(state)
+            raise
         self.dt, self._time0 = dt, time0
         self.step_count = n + 1
         self.time = time0 + self.step_count * dt
