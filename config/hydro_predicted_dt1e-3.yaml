@@ -1,7 +1,9 @@
 # config/hydro_predicted.yaml at dt = 1e-3: the coupled runs whose
 # reference of config/predicted.yaml was stopped by the divergence guard at
 # dt = 2e-3 and ran at its fallback dt = 1e-3 (at 100% strain in flow x:
-# single l_p 5, double 10/2 and double 10/5 of seed 1). Each pair then
+# single l_p 5, double 10/2 and double 10/5 of seed 1; the coupled runs of
+# single l_p 10 and 2 there fell back to 1e-3 themselves, and their
+# references are in config/predicted_dt1e-3.yaml). Each pair then
 # runs at one time step from one relaxed state (the relaxation, at
 # relax_dt 5e-4 without the interactions, does not depend on dt), so the
 # change the interactions make carries no time-step difference. About
