@@ -210,6 +210,15 @@ def test_hydro_predicted_dt_layer_plans_the_pairs_at_the_fallback_step(workdir):
     assert "--dt 0.001 " in line and "--fallback-dt 0.0005 " in line
     assert "--steric-linearise predicted " in line and "--relax-dt 0.0005 " in line
     assert "--hydrodynamics " in line and "--no-hydro-relax" in line
+    # their references at the same step: config/predicted_dt1e-3.yaml
+    target = "results/predicted_dt1e-3/runs/single_lp10/gamma1.0/x/seed1.nc"
+    res = snakemake(workdir, "-n", "--printshellcmds", target, "--configfile",
+                    "config/predicted.yaml", "config/predicted_dt1e-3.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 1 and f"--out {target} " in shear[0]
+    assert "--dt 0.001 " in shear[0] and "--fallback-dt 0.0005 " in shear[0]
+    assert "--steric-linearise predicted " in shear[0] and "--hydrodynamics" not in shear[0]
 
 
 def test_predicted_layer_plans_the_matrix_with_the_second_order_contacts(workdir):
