@@ -210,6 +210,15 @@ def test_hydro_predicted_dt_layer_plans_the_pairs_at_the_fallback_step(workdir):
     assert "--dt 0.001 " in line and "--fallback-dt 0.0005 " in line
     assert "--steric-linearise predicted " in line and "--relax-dt 0.0005 " in line
     assert "--hydrodynamics " in line and "--no-hydro-relax" in line
+    # with blobs of 3a for the runs that stop with 2a
+    target = "results/hydro_predicted_blobs3a/runs/single_lp10/gamma1.0/x/seed1.nc"
+    res = snakemake(workdir, "-n", "--printshellcmds", target, "--configfile",
+                    "config/hydro_predicted.yaml", "config/hydro_predicted_dt1e-3.yaml",
+                    "config/hydro_predicted_blobs3a.yaml")
+    assert res.returncode == 0, res.stderr + res.stdout
+    shear = [line for line in res.stdout.splitlines() if "fibrenet shear " in line]
+    assert len(shear) == 1 and f"--out {target} " in shear[0]
+    assert "--dt 0.001 " in shear[0] and "--hydro-radius 0.024 " in shear[0]
     # their references at the same step: config/predicted_dt1e-3.yaml
     target = "results/predicted_dt1e-3/runs/single_lp10/gamma1.0/x/seed1.nc"
     res = snakemake(workdir, "-n", "--printshellcmds", target, "--configfile",
