@@ -7,7 +7,8 @@
 # where the coupled mobility is not positive (docs/decisions.md D31), as
 # config/hydro_blobs3a.yaml does for the runs without sterics. Its network
 # is the matrix's (results/networks/seed1.nc: the network rule builds it
-# bitwise again, or a copy skips the construction). Layered on all three:
+# bitwise again, or a copy skips the construction). Layered last, after
+# the two it modifies:
 #   snakemake TARGETS -j1 --configfile config/hydro_predicted.yaml \
 #       config/hydro_predicted_dt1e-3.yaml config/hydro_predicted_blobs3a.yaml
 results: results/hydro_predicted_blobs3a

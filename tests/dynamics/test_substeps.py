@@ -82,6 +82,50 @@ def test_a_stopped_step_is_taken_as_two_half_steps_and_the_run_goes_on_at_dt():
     assert sim.substepped_steps == [3]
 
 
+@pytest.mark.parametrize("scheme", ["bdf2", "backward_euler", "crank_nicolson"])
+def test_the_sub_stepped_step_is_a_half_step_simulation_from_its_state(scheme):
+    """Under a constant push with an axial end pair (a tension, so a
+    stress), the step stopped at a bound of 0.75 times its move gives
+    bitwise the positions of a simulation at dt/2 handed the same state
+    without its history (lagged tension and warm start included), and the
+    stress that simulation reports at t_{n+1}: its last step's for BDF2
+    (reported at the end), the mean of its two steps' for backward Euler
+    and Crank-Nicolson (each reported at its midpoint)."""
+    X0 = _fibres()
+    force = np.zeros_like(X0)
+    force[1, :, 0] = PUSH
+    force[1, 0, 2] += 50.0
+    force[1, -1, 2] -= 50.0
+
+    def make(substeps, dt=DT):
+        return fibrenet.Simulation(X0, radius=0.008, bending_stiffness=1.0, dt=dt,
+                                   external_force=lambda X, t: force, time_scheme=scheme,
+                                   substeps_on_stop=substeps)
+
+    plain = make(0)
+    for _ in range(3):
+        plain.step()
+    before = plain.positions
+    plain.step()
+    move = np.linalg.norm(plain.positions - before, axis=2).max()
+    sim = make(2)
+    for _ in range(3):
+        sim.step()
+    state = sim.get_state()
+    sim.max_step_displacement = 0.75 * move
+    fibre, other = sim.step()
+    assert sim.substepped_steps == [3] and sim.time == 4 * DT
+    half = make(0, dt=DT / 2)
+    half.set_state({**{k: v for k, v in state.items() if k not in ("tau_prev", "xmp_prev")},
+                    "step_count": np.array(6)})
+    f1, o1 = half.step()
+    f2, o2 = half.step()
+    ref, ref_other = (f2, o2) if scheme == "bdf2" else ((f1 + f2) / 2, (o1 + o2) / 2)
+    assert np.abs(ref).max() > 1.0                    # a stress to compare
+    assert np.array_equal(sim.positions, half.positions)
+    assert np.array_equal(fibre, ref) and np.array_equal(other, ref_other)
+
+
 def test_sub_steps_that_fail_too_leave_the_state_before_the_step():
     move = _pulse_move()
     sim = _sim({3}, bound=0.4 * move)        # each half-step moves about half
